@@ -1,0 +1,60 @@
+# pfik: the two commands are `make demo` and `make test`; both set up .venv first.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+PY     := $(BIN)/python
+OUT    ?= out
+
+.PHONY: demo test lint docs bench notebooks clean help
+
+help:
+	@echo "make demo   - set up .venv and run pfik on the default example (writes $(OUT)/)"
+	@echo "make test   - set up .venv with test tools and run every check (ruff, tests, notebooks, docs)"
+	@echo "make docs   - build the HTML docs (docs/_build/html), warnings are errors"
+	@echo "make bench  - run the benchmarks against the peer libraries (benchmarks/results/)"
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+
+# Re-install only when the project's metadata changes.
+$(VENV)/.demo-installed: pyproject.toml | $(PY)
+	$(PY) -m pip install --quiet -e .
+	touch $@
+
+$(VENV)/.test-installed: pyproject.toml | $(PY)
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $@ $(VENV)/.demo-installed
+
+$(VENV)/.bench-installed: pyproject.toml $(VENV)/.test-installed
+	$(PY) -m pip install --quiet -e '.[test,bench]' || \
+	  { echo "some peers failed to install; the benchmarks skip them"; $(PY) -m pip install --quiet -e '.[test]' ikpy pandas || true; }
+	touch $@
+
+demo: $(VENV)/.demo-installed
+	@mkdir -p $(OUT)
+	MPLBACKEND=Agg $(BIN)/pfik scene show corridor --out $(OUT)/corridor.png
+
+lint: $(VENV)/.test-installed
+	$(BIN)/ruff check pfik tests benchmarks docs notebooks
+
+test: $(VENV)/.test-installed
+	$(BIN)/ruff check pfik tests benchmarks docs notebooks
+	MPLBACKEND=Agg $(BIN)/pytest -n 2 --doctest-modules pfik tests
+	$(MAKE) --no-print-directory docs-build
+
+notebooks: $(VENV)/.test-installed
+	MPLBACKEND=Agg $(PY) docs/execute_notebooks.py
+
+# Executed copies of the notebooks land in docs/notebooks/ (from the tests or
+# `make notebooks`); the docs render those copies rather than executing again.
+docs: notebooks docs-build
+
+docs-build: $(VENV)/.test-installed
+	MPLBACKEND=Agg $(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
+
+bench: $(VENV)/.bench-installed
+	MPLBACKEND=Agg $(PY) benchmarks/run.py
+
+clean:
+	rm -rf docs/_build docs/notebooks $(OUT) .pytest_cache .hypothesis build dist

@@ -1,0 +1,58 @@
+"""Execute the teaching notebooks and keep the executed copies for the docs.
+
+``python docs/execute_notebooks.py [NAME ...]`` runs every notebook in
+``notebooks/`` (or the named ones) top to bottom in a fresh kernel and writes
+the executed copy to ``docs/notebooks/``, which the Sphinx build renders. The
+test suite calls :func:`execute` for each notebook, so the docs show exactly
+what the tests ran. A failing cell raises, naming the notebook and the cell.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import nbformat
+from nbclient import NotebookClient
+
+ROOT = Path(__file__).resolve().parent.parent
+SOURCE = ROOT / "notebooks"
+EXECUTED = ROOT / "docs" / "notebooks"
+
+
+def notebooks() -> list[Path]:
+    """The notebooks in order of their number."""
+    return sorted(SOURCE.glob("[0-9][0-9]_*.ipynb"))
+
+
+def execute(path: Path, timeout: int = 300) -> Path:
+    """Run ``path`` in a fresh kernel (working directory ``notebooks/``); write the executed copy."""
+    nb = nbformat.read(path, as_version=4)
+    client = NotebookClient(
+        nb,
+        timeout=timeout,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(SOURCE)}},
+        env={"MPLBACKEND": "module://matplotlib_inline.backend_inline"},
+    )
+    client.execute()
+    EXECUTED.mkdir(parents=True, exist_ok=True)
+    out = EXECUTED / path.name
+    nbformat.write(nb, out)
+    return out
+
+
+def main(names: list[str]) -> int:
+    paths = [p for p in notebooks() if not names or p.stem in names or p.name in names]
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        for out in pool.map(execute, paths):
+            print(f"executed {out.relative_to(ROOT)}")
+    print(f"{len(paths)} notebooks in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))

@@ -1,0 +1,82 @@
+"""pfik: collision-free motions for planar kinematic chains.
+
+An implementation of *Using Particle Filters to Find Free Obstacle Trajectories
+for a Kinematic Chain*: a trapezoidal map of the free space gives the
+end-effector a free path, and a particle filter over joint angles (inverse
+kinematics as state estimation) makes the whole arm follow it without touching
+an obstacle.
+
+Lengths are in scene units and angles in radians throughout.
+
+Examples
+--------
+>>> import pfik
+>>> arm = pfik.Chain([1.0, 0.8, 0.6])
+>>> arm.end_effector([0.0, 0.0, 0.0]).tolist()
+[2.4, 0.0]
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from pfik._version import __version__
+from pfik.chain import Chain, wrap_angles
+from pfik.io import bundled_scenes, load_scene, save_scene
+from pfik.scene import Expected, Goal, Scene, SceneError
+
+# The heavier parts load on first use, so `import pfik` stays quick for a
+# forward-kinematics query (PEP 562 module __getattr__).
+_LAZY = {
+    "CollisionChecker": "pfik.collision",
+    "ParticleFilterIK": "pfik.ik",
+    "IKResult": "pfik.ik",
+    "solve_ik": "pfik.ik",
+    "TrapezoidalMap": "pfik.freespace",
+    "plan": "pfik.planner",
+    "PlanResult": "pfik.planner",
+    "load_plan": "pfik.planner",
+    "save_plan": "pfik.planner",
+}
+
+__all__ = [
+    "Chain",
+    "CollisionChecker",
+    "Expected",
+    "Goal",
+    "IKResult",
+    "ParticleFilterIK",
+    "PlanResult",
+    "Scene",
+    "SceneError",
+    "TrapezoidalMap",
+    "__version__",
+    "bundled_scenes",
+    "load_plan",
+    "load_scene",
+    "plan",
+    "save_plan",
+    "save_scene",
+    "solve_ik",
+    "wrap_angles",
+]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'pfik' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pfik.collision import CollisionChecker
+    from pfik.freespace import TrapezoidalMap
+    from pfik.ik import IKResult, ParticleFilterIK, solve_ik
+    from pfik.planner import PlanResult, load_plan, plan, save_plan

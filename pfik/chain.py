@@ -1,0 +1,261 @@
+"""Planar kinematic chains of revolute links (section 2 of the paper).
+
+Angle convention, used everywhere in pfik
+-----------------------------------------
+A configuration is the vector ``theta`` of ``n`` joint angles in **radians**
+(Definition 1 of the paper). ``theta[0]`` is the angle of the first link
+measured counter-clockwise from the +x axis at the base; every later
+``theta[i]`` is *relative*: the angle of link ``i`` measured from the
+direction of link ``i - 1``. The absolute heading of link ``i`` is therefore
+``theta[0] + ... + theta[i]``. Angles are wrapped to ``[-pi, pi)`` by
+:func:`wrap_angles`; the paper's ``[0, 2 pi)`` is the same set of rotations.
+Lengths, positions and thickness are in scene units.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from pfik._validate import as_finite_array
+
+__all__ = ["Chain", "wrap_angles"]
+
+FloatArray = NDArray[np.float64]
+
+
+def wrap_angles(theta: ArrayLike) -> FloatArray:
+    """Wrap angles (radians) to ``[-pi, pi)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> wrap_angles([np.pi, 3 * np.pi / 2]).round(6).tolist()
+    [-3.141593, -1.570796]
+    """
+    theta = np.asarray(theta, dtype=float)
+    return (theta + np.pi) % (2.0 * np.pi) - np.pi
+
+
+class Chain:
+    """A planar chain of ``n`` revolute links with a fixed base.
+
+    Parameters
+    ----------
+    lengths : sequence of float
+        Link lengths in scene units, each finite and > 0. ``n = len(lengths) >= 1``.
+    base : (2,) array_like, optional
+        Position of the fixed base joint ``x_0`` in scene units. Default ``(0, 0)``.
+    limits : (n, 2) array_like, optional
+        Lower and upper limit of each joint angle in radians, in the relative
+        convention of the module docstring, with ``-pi <= lower <= upper <= pi``.
+        ``None`` (default) means every joint turns freely.
+    thickness : float, optional
+        Width of every link in scene units (links are rectangles of this width
+        around the segment between joints, see :mod:`pfik.collision`). ``0`` means
+        segments. Default ``0``.
+
+    Examples
+    --------
+    >>> arm = Chain([1.0, 0.8, 0.6])
+    >>> arm.end_effector([0.0, 0.0, 0.0]).tolist()
+    [2.4, 0.0]
+    >>> arm.joint_positions(np.zeros((5, 3))).shape
+    (5, 4, 2)
+    """
+
+    lengths: FloatArray
+    base: FloatArray
+    limits: FloatArray | None
+    thickness: float
+
+    def __init__(
+        self,
+        lengths: ArrayLike,
+        base: ArrayLike = (0.0, 0.0),
+        limits: ArrayLike | None = None,
+        thickness: float = 0.0,
+    ) -> None:
+        lengths = as_finite_array(lengths, "lengths", shape=(-1,))
+        if lengths.size < 1:
+            raise ValueError("lengths: expected at least one link length, got an empty sequence")
+        if np.any(lengths <= 0):
+            bad = float(lengths[lengths <= 0][0])
+            raise ValueError(f"lengths: every link length must be > 0 (scene units), got {bad!r}")
+        base = as_finite_array(base, "base", shape=(2,))
+        if limits is not None:
+            limits = as_finite_array(limits, "limits", shape=(lengths.size, 2))
+            if np.any(limits[:, 0] > limits[:, 1]):
+                i = int(np.flatnonzero(limits[:, 0] > limits[:, 1])[0])
+                raise ValueError(
+                    f"limits: joint {i} has lower {float(limits[i, 0])!r} > upper {float(limits[i, 1])!r}; "
+                    "expected lower <= upper (radians)"
+                )
+            if np.any(limits < -np.pi - 1e-12) or np.any(limits > np.pi + 1e-12):
+                raise ValueError(
+                    f"limits: expected values in [-pi, pi] radians, got {limits.tolist()!r}"
+                )
+            limits.setflags(write=False)
+        thickness = float(thickness)
+        if not np.isfinite(thickness) or thickness < 0:
+            raise ValueError(f"thickness: expected a finite value >= 0 (scene units), got {thickness!r}")
+        lengths.setflags(write=False)
+        base.setflags(write=False)
+        self.lengths = lengths
+        self.base = base
+        self.limits = limits
+        self.thickness = thickness
+
+    # -- basic properties -------------------------------------------------
+    @property
+    def n_links(self) -> int:
+        """Number of links ``n`` (and of joint angles)."""
+        return int(self.lengths.size)
+
+    @property
+    def reach(self) -> float:
+        """Largest distance from the base the end-effector can reach (scene units)."""
+        return float(self.lengths.sum())
+
+    @property
+    def inner_reach(self) -> float:
+        """Smallest distance from the base the end-effector can reach, ignoring limits.
+
+        Non-zero when one link is longer than all the others together.
+        """
+        longest = float(self.lengths.max())
+        return max(0.0, 2.0 * longest - self.reach)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Chain):
+            return NotImplemented
+        same_limits = (self.limits is None and other.limits is None) or (
+            self.limits is not None
+            and other.limits is not None
+            and np.array_equal(self.limits, other.limits)
+        )
+        return (
+            np.array_equal(self.lengths, other.lengths)
+            and np.array_equal(self.base, other.base)
+            and same_limits
+            and self.thickness == other.thickness
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        parts = [f"lengths={self.lengths.tolist()}", f"base={self.base.tolist()}"]
+        if self.limits is not None:
+            parts.append(f"limits={self.limits.tolist()}")
+        if self.thickness:
+            parts.append(f"thickness={self.thickness}")
+        return f"Chain({', '.join(parts)})"
+
+    # -- configurations ---------------------------------------------------
+    def check_configuration(self, theta: ArrayLike, name: str = "theta") -> FloatArray:
+        """Return ``theta`` as a float array with last axis ``n``, or raise ``ValueError``.
+
+        The error names the argument, the expected shape and what was wrong.
+        """
+        arr = np.asarray(theta, dtype=float)
+        if arr.ndim == 0 or arr.shape[-1] != self.n_links:
+            raise ValueError(
+                f"{name}: expected joint angles of shape (..., {self.n_links}) in radians, "
+                f"got shape {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name}: joint angles must be finite, got non-finite values")
+        return arr
+
+    def within_limits(self, theta: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each configuration (last axis ``n``) respects the joint limits."""
+        theta = self.check_configuration(theta)
+        if self.limits is None:
+            return np.ones(theta.shape[:-1], dtype=bool)
+        wrapped = wrap_angles(theta)
+        return np.all((wrapped >= self.limits[:, 0]) & (wrapped <= self.limits[:, 1]), axis=-1)
+
+    def absolute_angles(self, theta: ArrayLike) -> FloatArray:
+        """Heading of every link from the +x axis in radians (not wrapped).
+
+        Shape ``(..., n)``, the running sum of the relative angles.
+        """
+        return np.cumsum(self.check_configuration(theta), axis=-1)
+
+    # -- forward kinematics -------------------------------------------------
+    def joint_positions(self, theta: ArrayLike) -> FloatArray:
+        """Positions of the joints, from the base to the end-effector, in scene units.
+
+        Shape ``(..., n + 1, 2)``.
+        ``x_0`` is the base and ``x_n`` the end-effector. Vectorised over any
+        batch shape of ``theta``.
+        """
+        phi = self.absolute_angles(theta)
+        steps = np.stack((np.cos(phi), np.sin(phi)), axis=-1) * self.lengths[:, None]
+        out = np.empty((*phi.shape[:-1], self.n_links + 1, 2))
+        out[..., 0, :] = self.base
+        np.cumsum(steps, axis=-2, out=out[..., 1:, :])
+        out[..., 1:, :] += self.base
+        return out
+
+    def end_effector(self, theta: ArrayLike) -> FloatArray:
+        """Position of the end-effector ``x_e`` in scene units, shape ``(..., 2)``."""
+        phi = self.absolute_angles(theta)
+        x = self.base[0] + np.cos(phi) @ self.lengths
+        y = self.base[1] + np.sin(phi) @ self.lengths
+        return np.stack((x, y), axis=-1)
+
+    def segments(self, theta: ArrayLike) -> FloatArray:
+        """Links as segments from joint to joint.
+
+        Shape ``(..., n, 2, 2)``: ``[..., i, 0]`` is the start of link ``i``, ``[..., i, 1]`` its end.
+        """
+        joints = self.joint_positions(theta)
+        return np.stack((joints[..., :-1, :], joints[..., 1:, :]), axis=-2)
+
+    def jacobian(self, theta: ArrayLike) -> FloatArray:
+        """Jacobian of the end-effector position with respect to the joint angles.
+
+        Shape ``(..., 2, n)``.
+
+        Column ``j`` is the velocity of the end-effector (scene units per radian)
+        when joint ``j`` turns: rotating joint ``j`` moves every link from ``j``
+        on, so the column is the end-effector's offset from joint ``j`` turned
+        by 90 degrees.
+        """
+        joints = self.joint_positions(theta)
+        offset = joints[..., -1:, :] - joints[..., :-1, :]  # (..., n, 2)
+        return np.stack((-offset[..., 1], offset[..., 0]), axis=-2)
+
+    def link_lever_arms(self) -> FloatArray:
+        """Upper bound on the distance from joint ``j`` to any point of link ``i``.
+
+        Returns ``(n, n)`` with entry ``[j, i] = sum(lengths[j:i + 1])`` for ``j <= i``
+        and 0 otherwise. Turning joint ``j`` by ``d`` radians moves a point of link
+        ``i`` by at most ``lever[j, i] * |d|`` scene units; the swept-motion check
+        uses this bound.
+        """
+        csum = np.concatenate(([0.0], np.cumsum(self.lengths)))
+        idx = np.arange(self.n_links)
+        lever = csum[idx[None, :] + 1] - csum[idx[:, None]]
+        return np.where(idx[:, None] <= idx[None, :], lever, 0.0)
+
+    def sample(
+        self, size: int | Sequence[int] = 1, rng: int | np.random.Generator | None = None
+    ) -> FloatArray:
+        """Uniformly random configurations within the limits, in radians.
+
+        Shape ``(*size, n)``; ``rng`` is a seed or a ``numpy.random.Generator``.
+        """
+        from pfik._random import as_generator
+
+        gen = as_generator(rng)
+        size = (size,) if isinstance(size, int) else tuple(size)
+        lo, hi = (
+            (np.full(self.n_links, -np.pi), np.full(self.n_links, np.pi))
+            if self.limits is None
+            else (self.limits[:, 0], self.limits[:, 1])
+        )
+        return gen.uniform(lo, hi, size=(*size, self.n_links))

@@ -1,0 +1,76 @@
+"""The `pfik` command: exit codes, one-line errors, the scene figure."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+from PIL import Image
+
+import pfik
+from pfik.cli import main
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out.strip() == f"pfik {pfik.__version__}"
+
+
+def test_scene_list(capsys):
+    assert main(["scene", "list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [ln.split()[0] for ln in lines] == pfik.bundled_scenes()
+    assert "no_free_path" in next(ln for ln in lines if ln.startswith("walled_goal"))
+
+
+def test_validate_good_and_bad(tmp_path, capsys):
+    assert main(["scene", "validate", "corridor"]) == 0
+    assert "valid scene 'corridor'" in capsys.readouterr().out
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        'format = "pfik-scene"\nversion = 1\n[environment]\nbounds = [0, 0, 1, 1]\n'
+        "[chain]\nlengths = [0.5]\nbase = [0.1, 0.1]\n[goal]\ncenter = [0.5, 0.5]\n"
+        "[[obstacles]]\nvertices = [[0.6, 0.6], [0.8, 0.6]]\n"
+    )
+    assert main(["scene", "validate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err == f"pfik: {bad}: obstacles[0].vertices: a polygon needs at least 3 vertices, got 2\n"
+
+
+def test_show_writes_the_figure(tmp_path, capsys):
+    out = tmp_path / "gap.png"
+    assert main(["scene", "show", "gap", "--out", str(out)]) == 0
+    assert "2 obstacles" in capsys.readouterr().out
+    with Image.open(out) as img:
+        assert img.size[0] > 300 and img.size[1] > 300
+        # not blank: the obstacles are drawn in grey, the arm in blue
+        colours = img.convert("RGB").getcolors(maxcolors=1 << 20)
+        assert len(colours) > 20
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["scene", "frob"], "pfik scene: argument scene_command: invalid choice: 'frob'"),
+        (["scene", "show", "gap", "--out", "/no/such/dir/x.png"], "--out: folder '/no/such/dir'"),
+        (["scene", "show", "nope"], "pfik: <name>: no such file or bundled scene 'nope'"),
+        ([], "pfik: the following arguments are required: command"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and err.count("\n") == 1
+
+
+def test_console_script_prints_no_traceback(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "pfik.cli", "scene", "validate", str(tmp_path / "none.toml")],
+        capture_output=True, text=True,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
