@@ -38,5 +38,6 @@ intersphinx_mapping: dict[str, tuple[str, None]] = {}
 exclude_patterns = ["_build", "execute_notebooks.py", "**.ipynb_checkpoints"]
 html_theme = "alabaster"
 html_static_path = ["_static"]
+html_css_files = ["pfik.css"]
 html_theme_options = {"description": "Particle-filter IK and free-space paths for planar arms"}
 suppress_warnings = ["mystnb.unknown_mime_type"]

@@ -9,6 +9,7 @@ what the tests ran. A failing cell raises, naming the notebook and the cell.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -35,9 +36,10 @@ def execute(path: Path, timeout: int = 300) -> Path:
         timeout=timeout,
         kernel_name="python3",
         resources={"metadata": {"path": str(SOURCE)}},
-        env={"MPLBACKEND": "module://matplotlib_inline.backend_inline"},
     )
-    client.execute()
+    # The kernel draws inline even when the caller runs with MPLBACKEND=Agg.
+    env = {**os.environ, "MPLBACKEND": "module://matplotlib_inline.backend_inline"}
+    client.execute(env=env)
     EXECUTED.mkdir(parents=True, exist_ok=True)
     out = EXECUTED / path.name
     nbformat.write(nb, out)
