@@ -42,7 +42,7 @@ def main(quick: bool = False) -> None:
                 ikpy.link.URDFLink(name=f"j{i}", origin_translation=[lengths[i - 1] if i else 0, 0, 0],
                                    origin_orientation=[0, 0, 0], rotation=[0, 0, 1])
                 for i in range(n)
-            ] + [ikpy.link.URDFLink(name="tip", origin_translation=[lengths[-1], 0, 0],
+            ] + [ikpy.link.URDFLink(name="tip", origin_translation=[lengths[-1], 0, 0], joint_type="fixed",
                                     origin_orientation=[0, 0, 0])]
             ik_chain = ikpy.chain.Chain(links, active_links_mask=[False] + [True] * n + [False])
             thetas = rng.uniform(-np.pi, np.pi, (100, n))

@@ -1,0 +1,708 @@
+"""Batch collision checking of chain configurations with python-fcl (section 4.1).
+
+A configuration is *feasible* when no link touches an obstacle, no link leaves
+the environment ``B`` and (optionally) no two non-adjacent links touch. The
+particle filter asks this for a whole particle set at once, so
+:class:`CollisionChecker` takes configurations of shape ``(N, n)`` and answers
+with ``(N,)`` booleans.
+
+How a batch is checked
+----------------------
+1. Forward kinematics for all ``N`` configurations at once (numpy).
+2. ``B`` and self-collision: exact, vectorised in numpy. A link is a rectangle,
+   so it lies in the axis-aligned ``B`` exactly when its bounding box does; two
+   rectangles meet exactly when none of their four edge normals separates them
+   (separating-axis theorem).
+3. Obstacles, broad phase (numpy): bounding boxes of every link against those
+   of every convex obstacle piece and, when many pairs are left, a projection
+   test on the link's own two axes. Both only discard pairs that are provably
+   apart. Configurations already known to collide are skipped.
+4. Obstacles, narrow phase: python-fcl (GJK on a box against a convex prism)
+   for the surviving pairs only, stopping at a configuration's first contact
+   unless a full report is asked for. Each fcl call costs about a microsecond
+   of Python overhead, so the broad phase is what makes batches cheap.
+
+Link shape and contact
+----------------------
+Links are fcl **boxes**: rectangles of the chain's ``thickness`` around the
+segment between joints, with flat ends (the same shape as
+:func:`pfik.scene.link_geometries`). Contact counts as collision, as the paper
+asks ``P_k cap l_j = {}``. Exact touching is a knife edge for floating point,
+so every link is grown by ``tolerance`` times the scene size on each side
+before it is checked: a link within that distance of an obstacle is reported
+in collision. This is also what makes a link of thickness 0 a proper (thin)
+box for fcl. Answers can differ from exact arithmetic only for links whose
+distance to an obstacle is below twice this band (the corners of a grown box
+lie up to sqrt(2) bands out). The tests check this against the Minkowski-sum
+test of :mod:`pfik.collision.minkowski`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import fcl
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+from shapely.geometry import Polygon
+
+from pfik.chain import Chain
+from pfik.collision._geometry import LINK_DEPTH, WORKING_SIZE, Frame, ObstacleGeometry
+from pfik.collision.results import Contact, ContactReport, MotionCheck
+from pfik.collision.swept import check_motion, check_path
+
+__all__ = ["CollisionChecker", "Contact", "ContactReport"]
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Default contact band, as a fraction of the scene size.
+DEFAULT_TOLERANCE = 1e-9
+
+#: Broad phase: above this many bounding-box candidates, a projection test in
+#: numpy prunes them before fcl (below it, fcl's ~1 us per pair is cheaper than
+#: numpy's fixed overhead).
+_PROJECT_ABOVE = 32
+
+
+class _Poses(NamedTuple):
+    """Links of ``N`` configurations in the working frame, each array ``(N, n)``.
+
+    Points are complex numbers ``x + iy`` and headings ``e^{i phi}``; ``x``,
+    ``y``, ``c``, ``s`` are their real and imaginary parts. For the small
+    batches of a particle filter numpy's per-call overhead is what costs, and
+    complex arithmetic does the work of two real arrays in one call.
+    """
+
+    centre: NDArray[np.complex128]  # midpoint of each link
+    heading: NDArray[np.complex128]  # e^{i phi}: the unit vector along each link
+    phi: FloatArray  # heading angle, radians
+    x: FloatArray  # the midpoint's coordinates again, contiguous for fast arithmetic
+    y: FloatArray
+    ex: FloatArray  # half sides of each exact link rectangle's bounding box
+    ey: FloatArray
+
+    @property
+    def c(self) -> FloatArray:
+        return self.heading.real
+
+    @property
+    def s(self) -> FloatArray:
+        return self.heading.imag
+
+
+class CollisionChecker:
+    """Exact, batched collision checks of a chain among polygon obstacles.
+
+    The obstacle geometry is built once (convex pieces, extruded to prisms and
+    handed to python-fcl), then any number of configurations can be checked.
+
+    Parameters
+    ----------
+    chain : Chain
+        The kinematic chain; its ``thickness`` (scene units) is the width of the
+        link boxes.
+    obstacles : sequence of (k, 2) array_like, optional
+        Obstacle polygons in scene units, simple, convex or not, vertices in
+        either orientation. Obstacles may overlap.
+    bounds : (4,) array_like or None, optional
+        The environment ``B`` as ``(xmin, ymin, xmax, ymax)``; a link that leaves
+        it is in collision. ``None`` means no environment check.
+    self_collision : bool, optional
+        Also report two non-adjacent links that touch (default ``True``).
+        Adjacent links share a joint and always touch there, so they are never
+        tested against each other; folding a link back onto its neighbour is a
+        matter for joint limits.
+    tolerance : float, optional
+        Contact band as a fraction of the scene size (default ``1e-9``): links
+        closer than ``tolerance * size`` to an obstacle or to a non-adjacent
+        link count as touching (up to 1.4 times that near a link's corner).
+        Must be in ``[0, 1e-3]``; with 0, exact touching may go unseen. The scene size is
+        the larger side of ``B`` (or of the box around the obstacles and the
+        arm's reach when there is no ``B``). The test against ``B`` is exact:
+        a link may lie on ``B``'s border but not cross it.
+
+    Attributes
+    ----------
+    chain : Chain
+    obstacles : tuple of (k, 2) ndarray
+    bounds : (4,) ndarray or None
+    self_collision : bool
+    tolerance : float
+    size : float
+        Scene size used for the working frame and the tolerance (scene units).
+    contact_distance : float
+        ``tolerance * size``: the contact band in scene units.
+
+    Notes
+    -----
+    Joint limits are not checked here (see :meth:`pfik.Chain.within_limits`).
+
+    A checker moves its fcl link boxes while it works, so one checker should
+    not be shared between threads; it pickles (the geometry is rebuilt), so
+    process pools can each have their own.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pfik import Chain
+    >>> arm = Chain([1.0, 1.0])
+    >>> box = [(1.5, -0.5), (2.5, -0.5), (2.5, 0.5), (1.5, 0.5)]
+    >>> checker = CollisionChecker(arm, [box], bounds=(-3, -3, 3, 3))
+    >>> checker.in_collision([[0.0, 0.0], [np.pi / 2, 0.0]]).tolist()
+    [True, False]
+    >>> checker.contacts([0.0, 0.0]).first()
+    Contact(link=1, kind='obstacle', other=0)
+    >>> round(float(checker.clearance([np.pi / 2, 0.0])), 6)
+    1.5
+    """
+
+    def __init__(
+        self,
+        chain: Chain,
+        obstacles: Sequence[ArrayLike] = (),
+        bounds: ArrayLike | None = None,
+        *,
+        self_collision: bool = True,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> None:
+        if not isinstance(chain, Chain):
+            raise TypeError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
+        tol = float(tolerance)
+        if not (np.isfinite(tol) and 0.0 <= tol <= 1e-3):
+            raise ValueError(
+                f"tolerance: expected a fraction of the scene size in [0, 1e-3], got {tolerance!r}"
+            )
+        polys = tuple(_check_polygon(p, f"obstacles[{i}]") for i, p in enumerate(obstacles))
+        if bounds is not None:
+            want = (
+                "bounds: expected finite (xmin, ymin, xmax, ymax) with xmin < xmax and "
+                "ymin < ymax (scene units), got "
+            )
+            try:
+                b = np.array(bounds, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(want + repr(bounds)) from None
+            if b.shape != (4,) or not np.all(np.isfinite(b)) or not (b[0] < b[2] and b[1] < b[3]):
+                raise ValueError(want + repr(b.tolist()))
+            b.setflags(write=False)
+        else:
+            b = None
+        self.chain = chain
+        self.obstacles: tuple[FloatArray, ...] = polys
+        self.bounds: FloatArray | None = b
+        self.self_collision = bool(self_collision)
+        self.tolerance = tol
+        self._frame = _working_frame(chain, polys, b)
+        self.size = self._frame.scale * WORKING_SIZE
+        self.contact_distance = tol * self.size
+        self._geom = ObstacleGeometry.build(list(polys), self._frame)
+        # Piece bounding boxes grown by 2 eps: they then contain every grown
+        # link box that touches the piece (|cos| + |sin| < 2).
+        self._piece_lo = (self._geom.aabb[:, :2] - 2 * tol * WORKING_SIZE).T.copy()
+        self._piece_hi = (self._geom.aabb[:, 2:] + 2 * tol * WORKING_SIZE).T.copy()
+
+        n = chain.n_links
+        s = self._frame.scale
+        self._base = self._frame.to_working(chain.base)
+        self._base_c = complex(self._base[0], self._base[1])
+        self._lengths = chain.lengths / s
+        self._width = chain.thickness / s
+        # Half sizes of the grown link boxes (working frame): the contact band.
+        self._eps = tol * WORKING_SIZE
+        self._half_length = self._lengths / 2
+        self._hl = self._half_length + self._eps
+        # Midpoint of link i = base + direction_j @ _mid[j, i] (see _poses).
+        idx = np.arange(n)
+        self._mid = np.where(idx[:, None] < idx[None, :], self._lengths[:, None], 0.0)
+        self._mid[idx, idx] = self._half_length
+        self._hw = self._width / 2 + self._eps
+        self._z = 0.0
+        self._links = [
+            fcl.CollisionObject(
+                fcl.Box(2 * self._hl[i], 2 * self._hw, LINK_DEPTH), fcl.Transform()
+            )
+            for i in range(n)
+        ]
+        self._request = fcl.CollisionRequest()
+        self._dist_request = fcl.DistanceRequest()
+        pairs = [(i, k) for i in range(n) for k in range(i + 2, n)]
+        self._pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        reach = self._hl[self._pairs[:, 0]] + self._hl[self._pairs[:, 1]] + 2 * self._hw
+        self._pair_reach = reach
+        self._pair_hl = self._hl[self._pairs]  # (pairs, 2) grown half lengths
+        self._working_bounds = (
+            None
+            if b is None
+            else np.concatenate((self._frame.to_working(b[:2]), self._frame.to_working(b[2:])))
+        )
+
+    @classmethod
+    def from_scene(
+        cls,
+        scene: object,
+        *,
+        self_collision: bool = True,
+        tolerance: float = DEFAULT_TOLERANCE,
+    ) -> CollisionChecker:
+        """The checker for a :class:`pfik.Scene`: its chain, obstacles and bounds.
+
+        Examples
+        --------
+        >>> from pfik import load_scene
+        >>> scene = load_scene("cluttered")
+        >>> checker = CollisionChecker.from_scene(scene)
+        >>> bool(checker.in_collision(scene.initial))
+        False
+        """
+        from pfik.scene import Scene
+
+        if not isinstance(scene, Scene):
+            raise TypeError(f"scene: expected a pfik.Scene, got {type(scene).__name__}")
+        return cls(
+            scene.chain,
+            scene.obstacles,
+            scene.bounds,
+            self_collision=self_collision,
+            tolerance=tolerance,
+        )
+
+    def __reduce__(self) -> tuple:
+        # fcl objects do not pickle: rebuild the geometry from the inputs
+        # (for process pools such as joblib's or Dask's).
+        return (
+            _rebuild,
+            (self.chain, self.obstacles, self.bounds, self.self_collision, self.tolerance),
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"CollisionChecker({self.chain.n_links} links, {len(self.obstacles)} obstacles in "
+            f"{self.n_pieces} convex pieces, bounds={None if self.bounds is None else self.bounds.tolist()}, "
+            f"self_collision={self.self_collision})"
+        )
+
+    @property
+    def n_pieces(self) -> int:
+        """Number of convex obstacle pieces handed to fcl."""
+        return self._geom.n_pieces
+
+    # -- input --------------------------------------------------------------
+    def _configurations(self, theta: ArrayLike, name: str = "theta") -> tuple[FloatArray, tuple]:
+        """Validate ``theta`` of shape ``(*batch, n)``; return it as ``(N, n)`` and the batch shape."""
+        n = self.chain.n_links
+        try:
+            arr = np.asarray(theta, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{name}: expected joint angles (radians) of shape (N, {n}) or ({n},), "
+                f"got {theta!r}"
+            ) from None
+        if arr.ndim == 0 or arr.shape[-1] != n:
+            raise ValueError(
+                f"{name}: expected joint angles (radians) of shape (N, {n}) or ({n},), "
+                f"got shape {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(
+                f"{name}: expected finite joint angles (radians) of shape (N, {n}) or ({n},), "
+                "got non-finite values"
+            )
+        return arr.reshape(-1, n), arr.shape[:-1]
+
+    def _poses(self, th: FloatArray) -> _Poses:
+        """Where every link of every configuration is, in the working frame."""
+        phi = np.add.accumulate(th, axis=1)
+        heading = np.exp(1j * phi)
+        # Midpoints as one matrix product: link i's midpoint is the base plus
+        # the full steps of links before it and half of its own.
+        centre = np.dot(heading, self._mid) + self._base_c
+        ac, as_ = np.abs(heading.real), np.abs(heading.imag)
+        half = self._half_length
+        if self._width:
+            ex = ac * half + as_ * (self._width / 2)
+            ey = as_ * half + ac * (self._width / 2)
+        else:
+            ex, ey = ac * half, as_ * half
+        return _Poses(centre, heading, phi, centre.real.copy(), centre.imag.copy(), ex, ey)
+
+    # -- the three kinds of collision ------------------------------------------
+    def _out_of_bounds(self, q: _Poses) -> BoolArray:
+        """``(N, n)``: link leaves ``B`` (exact: its bounding box leaves ``B``)."""
+        b = self._working_bounds
+        if b is None:
+            return np.zeros(q.phi.shape, dtype=bool)
+        return (q.x - q.ex < b[0]) | (q.y - q.ey < b[1]) | (q.x + q.ex > b[2]) | (q.y + q.ey > b[3])
+
+    def _self_hits(self, q: _Poses) -> BoolArray:
+        """``(N, pairs)``: non-adjacent grown link rectangles overlap."""
+        if not self._pairs.size:
+            return np.zeros((q.phi.shape[0], 0), dtype=bool)
+        # Complex numbers keep the count of numpy calls down: a point is
+        # x + iy, a heading e^{i phi}; multiplying by conj(e^{i phi}) turns a
+        # vector into the frame of that link.
+        centre = q.centre[:, self._pairs]  # (N, pairs, 2)
+        gap = centre[..., 1] - centre[..., 0]
+        # Cheap first: two links whose bounding circles are apart cannot touch.
+        near = np.abs(gap) <= self._pair_reach
+        if not near.any():
+            return near
+        heading = np.conj(q.heading[:, self._pairs])
+        local = gap[..., None] * heading  # the gap in the frame of link i, then of link k
+        turn = heading[..., 0] * np.conj(heading[..., 1])  # e^{i (phi_k - phi_i)}
+        cosd, sind = np.abs(turn.real)[..., None], np.abs(turn.imag)[..., None]
+        # Separating-axis theorem on the two rectangles: apart when the gap
+        # between centres exceeds the summed half-extents along one of the
+        # four edge normals (along and across link i, along and across link k).
+        hl_self, hl_other, hw = self._pair_hl, self._pair_hl[:, ::-1], self._hw
+        along = hl_self + hl_other * cosd + hw * sind
+        across = hw + hl_other * sind + hw * cosd
+        apart = (np.abs(local.real) > along) | (np.abs(local.imag) > across)
+        return near & ~apart.any(axis=-1)
+
+    def _candidates(self, q: _Poses, skip: BoolArray | None) -> tuple[NDArray[np.int64], ...]:
+        """Broad phase: ``(config, link, piece)`` index triples that may touch.
+
+        Only pairs that are provably apart are dropped, so the narrow phase
+        sees every pair that touches. Configurations marked in ``skip`` are
+        left out.
+        """
+        g = self._geom
+        if g.n_pieces == 0:
+            empty = np.zeros(0, dtype=np.int64)
+            return empty, empty, empty
+        # Bounding boxes; the pieces' boxes are grown by 2 eps to cover the grown links.
+        lo, hi = self._piece_lo, self._piece_hi
+        overlap = (q.x + q.ex)[..., None] >= lo[0]
+        overlap &= (q.x - q.ex)[..., None] <= hi[0]
+        overlap &= (q.y + q.ey)[..., None] >= lo[1]
+        overlap &= (q.y - q.ey)[..., None] <= hi[1]
+        if skip is not None:
+            overlap &= ~skip[:, None, None]
+        r, i, p = np.nonzero(overlap)
+        if r.size <= _PROJECT_ABOVE:
+            return r, i, p
+        # Many pairs left: project each candidate piece on the link's own axes
+        # (along it, across it). A gap on either axis proves the pair apart,
+        # and costs less than asking fcl.
+        vx = g.vertices[p, :, 0] - q.x[r, i][:, None]
+        vy = g.vertices[p, :, 1] - q.y[r, i][:, None]
+        c, s = q.c[r, i][:, None], q.s[r, i][:, None]
+        along = vx * c + vy * s
+        across = vy * c - vx * s
+        hl = self._hl[i]
+        keep = (along.min(axis=1) <= hl) & (along.max(axis=1) >= -hl)
+        keep &= (across.min(axis=1) <= self._hw) & (across.max(axis=1) >= -self._hw)
+        return r[keep], i[keep], p[keep]
+
+    def _transforms(
+        self, q: _Poses, rows: NDArray[np.int64], links: NDArray[np.int64]
+    ) -> tuple[FloatArray, FloatArray]:
+        """fcl rotations (unit quaternions about z) and translations of some links."""
+        half = q.phi[rows, links] / 2
+        quat = np.zeros((len(rows), 4))
+        quat[:, 0], quat[:, 3] = np.cos(half), np.sin(half)
+        trans = np.empty((len(rows), 3))
+        trans[:, 0], trans[:, 1], trans[:, 2] = q.x[rows, links], q.y[rows, links], self._z
+        return quat, trans
+
+    def _narrow(
+        self,
+        cand: tuple[NDArray[np.int64], ...],
+        q: _Poses,
+        hit: BoolArray,
+        report: BoolArray | None,
+    ) -> None:
+        """fcl narrow phase on candidate pairs; marks ``hit`` (and ``report[k, i, m]``)."""
+        rows, links, pieces = cand
+        if rows.size == 0:
+            return
+        quat, trans = self._transforms(q, rows, links)
+        owner = self._geom.owner.tolist()
+        objs = self._geom.objects
+        boxes = self._links
+        req = self._request
+        collide, new_result = fcl.collide, fcl.CollisionResult
+        last = (-1, -1)
+        for j, (k, i, p) in enumerate(zip(rows.tolist(), links.tolist(), pieces.tolist())):
+            if report is None:
+                if hit[k]:
+                    continue  # this configuration already collides
+            elif report[k, i, owner[p]]:
+                continue  # another piece of this obstacle already touches this link
+            box = boxes[i]
+            if (k, i) != last:
+                box.setQuatRotation(quat[j])
+                box.setTranslation(trans[j])
+                last = (k, i)
+            if collide(box, objs[p], req, new_result()):
+                hit[k] = True
+                if report is not None:
+                    report[k, i, owner[p]] = True
+
+    # -- public queries ---------------------------------------------------------
+    def in_collision(self, theta: ArrayLike) -> BoolArray:
+        """Whether each configuration is in collision.
+
+        Parameters
+        ----------
+        theta : (N, n) or (n,) array_like
+            Joint angles in radians (any leading batch shape works).
+
+        Returns
+        -------
+        bool ndarray of the batch shape
+            ``True`` where a link touches an obstacle, leaves ``B`` or (when
+            ``self_collision``) touches a non-adjacent link.
+
+        Raises
+        ------
+        ValueError
+            When ``theta`` does not have ``n`` angles last or is not finite; the
+            message names the expected shape.
+
+        Examples
+        --------
+        >>> from pfik import Chain
+        >>> checker = CollisionChecker(Chain([1.0]), [[(2, -1), (3, -1), (3, 1), (2, 1)]])
+        >>> checker.in_collision([[0.0], [3.0]]).tolist()
+        [False, False]
+        """
+        th, batch = self._configurations(theta)
+        poses = self._poses(th)
+        hit = self._out_of_bounds(poses).any(axis=1)
+        if self.self_collision and self._pairs.size:
+            hit |= self._self_hits(poses).any(axis=1)
+        # Obstacles last, and only for configurations not already known to collide.
+        self._narrow(self._candidates(poses, hit), poses, hit, None)
+        return hit.reshape(batch)
+
+    def is_free(self, theta: ArrayLike) -> BoolArray:
+        """Whether each configuration is free: the negation of :meth:`in_collision`."""
+        return ~self.in_collision(theta)
+
+    def contacts(self, theta: ArrayLike) -> ContactReport:
+        """Every contact of every configuration: which link hit which obstacle.
+
+        Slower than :meth:`in_collision`, which stops at a configuration's first
+        contact.
+
+        Parameters
+        ----------
+        theta : (N, n) or (n,) array_like
+            Joint angles in radians.
+
+        Returns
+        -------
+        ContactReport
+
+        Examples
+        --------
+        >>> from pfik import Chain
+        >>> wall = [(0.5, -2), (0.7, -2), (0.7, 2), (0.5, 2)]
+        >>> checker = CollisionChecker(Chain([1.0, 1.0]), [wall])
+        >>> [str(c) for c in checker.contacts([0.0, 0.0]).contacts()]
+        ['link 0 touches obstacle 0']
+        """
+        th, batch = self._configurations(theta)
+        n_conf, n = th.shape
+        poses = self._poses(th)
+        bounds = self._out_of_bounds(poses)
+        slf = np.zeros((n_conf, n, n), dtype=bool)
+        if self.self_collision and self._pairs.size:
+            pair_hit = self._self_hits(poses)
+            slf[:, self._pairs[:, 0], self._pairs[:, 1]] = pair_hit
+            slf[:, self._pairs[:, 1], self._pairs[:, 0]] = pair_hit
+        obst = np.zeros((n_conf, n, len(self.obstacles)), dtype=bool)
+        hit = np.zeros(n_conf, dtype=bool)
+        self._narrow(self._candidates(poses, None), poses, hit, obst)
+        colliding = hit | bounds.any(axis=1) | slf.any(axis=(1, 2))
+        return ContactReport(
+            colliding=colliding.reshape(batch),
+            obstacle=obst.reshape(*batch, n, len(self.obstacles)),
+            bounds=bounds.reshape(*batch, n),
+            self=slf.reshape(*batch, n, n),
+        )
+
+    def clearance(self, theta: ArrayLike, *, per_link: bool = False) -> FloatArray:
+        """Distance (scene units) from each configuration to the nearest obstacle.
+
+        Computed by ``fcl.distance`` between the link boxes (grown by the contact
+        band) and the obstacle prisms: it is below the true distance by one to
+        1.4 bands, more than fcl's own error (under one band in every trial
+        here), so it does not over-estimate; ``0`` for a configuration
+        touching an obstacle. Obstacle pieces that cannot be nearer than the
+        best distance found so far (by their bounding boxes) are skipped.
+        ``B`` and the other links are not counted; ``inf`` when there are no
+        obstacles.
+
+        Parameters
+        ----------
+        theta : (N, n) or (n,) array_like
+            Joint angles in radians.
+        per_link : bool, optional
+            Return the clearance of every link, shape ``(*batch, n)``, instead of
+            the minimum over links, shape ``(*batch,)``.
+
+        Examples
+        --------
+        >>> from pfik import Chain
+        >>> checker = CollisionChecker(Chain([1.0, 1.0]), [[(3, -1), (4, -1), (4, 1), (3, 1)]])
+        >>> checker.clearance([[0.0, 0.0]], per_link=True).round(6).tolist()
+        [[2.0, 1.0]]
+        """
+        th, batch = self._configurations(theta)
+        poses = self._poses(th)
+        d, _ = self._link_clearance(poses, np.full(th.shape, np.inf))
+        d = np.maximum(d, 0.0) * self._frame.scale
+        return d.reshape(*batch, -1) if per_link else d.min(axis=1).reshape(batch)
+
+    def _link_clearance(self, poses: _Poses, cap: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
+        """Working-frame fcl distance of every link to the obstacles, ``(N, n)``.
+
+        Also returns the obstacle (not piece) index nearest each link, ``-1``
+        where none is nearer than ``cap``. Values at or above ``cap`` are only
+        known to be ``>= cap``: pieces whose bounding box is farther than
+        ``cap`` are not asked. Negative means the grown link box touches an
+        obstacle.
+        """
+        q = poses
+        out = np.array(np.broadcast_to(cap, q.phi.shape), dtype=float)
+        nearest = np.full(q.phi.shape, -1, dtype=np.int64)
+        g = self._geom
+        if g.n_pieces == 0:
+            return out, nearest
+        lo, hi = self._piece_lo, self._piece_hi
+        gx = np.maximum(lo[0] - (q.x + q.ex)[..., None], (q.x - q.ex)[..., None] - hi[0])
+        gy = np.maximum(lo[1] - (q.y + q.ey)[..., None], (q.y - q.ey)[..., None] - hi[1])
+        # (N, n, P): distance between bounding boxes, a lower bound on fcl's answer
+        lower = np.hypot(np.maximum(gx, 0.0), np.maximum(gy, 0.0))
+        order = np.argsort(lower, axis=2)
+        rows, links = np.nonzero(lower.min(axis=2) < out)
+        quat, trans = self._transforms(poses, rows, links)
+        req = self._dist_request
+        for j, (k, i) in enumerate(zip(rows.tolist(), links.tolist())):
+            box = self._links[i]
+            box.setQuatRotation(quat[j])
+            box.setTranslation(trans[j])
+            best, who = out[k, i], -1
+            for p in order[k, i].tolist():
+                if lower[k, i, p] >= best:
+                    break  # every remaining piece is farther still
+                d = fcl.distance(box, g.objects[p], req, fcl.DistanceResult())
+                if d < best:
+                    best, who = d, p
+                    if best <= 0:
+                        break
+            out[k, i] = best
+            nearest[k, i] = -1 if who < 0 else g.owner[who]
+        return out, nearest
+
+    # -- swept motion -------------------------------------------------------------
+    def motion_is_free(
+        self,
+        theta_a: ArrayLike,
+        theta_b: ArrayLike,
+        *,
+        max_iterations: int = 10_000,
+    ) -> MotionCheck:
+        """Whether the straight joint-space motion ``theta_a -> theta_b`` is free throughout.
+
+        Every configuration ``theta_a + s (theta_b - theta_a)``, ``0 <= s <= 1``,
+        is covered, not only samples (angles are not wrapped: each joint turns
+        by exactly ``theta_b[j] - theta_a[j]`` radians). The check is
+        conservative: a motion reported free is free; one that grazes an
+        obstacle, the border of ``B`` or (with self-collision) another link
+        within the contact band is reported blocked. The method is explained
+        in :mod:`pfik.collision.swept`.
+
+        Parameters
+        ----------
+        theta_a, theta_b : (n,) array_like
+            Start and end configurations, radians.
+        max_iterations : int, optional
+            Advancement steps before giving up; the motion is then reported
+            blocked with reason ``"iteration_limit"``.
+
+        Returns
+        -------
+        MotionCheck
+            True when free. Otherwise ``fraction`` is the first blocked
+            fraction ``s`` (the motion is certified free before it),
+            ``configuration`` the pose there and ``contact`` what blocks it.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from pfik import Chain
+        >>> post = [(0.9, 0.9), (1.1, 0.9), (1.1, 1.1), (0.9, 1.1)]
+        >>> checker = CollisionChecker(Chain([2.0]), [post])
+        >>> result = checker.motion_is_free([0.0], [np.pi / 2])
+        >>> bool(result), round(result.fraction, 3)  # first touch at atan2(0.9, 1.1) / (pi / 2)
+        (False, 0.437)
+        """
+        return check_motion(self, theta_a, theta_b, max_iterations=max_iterations)
+
+    def path_is_free(
+        self, configurations: ArrayLike, *, max_iterations: int = 10_000
+    ) -> MotionCheck:
+        """Check every motion between consecutive configurations of a path.
+
+        Parameters
+        ----------
+        configurations : (m, n) array_like
+            The poses of the path in order, radians.
+        max_iterations : int, optional
+            As for :meth:`motion_is_free`, per motion.
+
+        Returns
+        -------
+        MotionCheck
+            The result of the first blocked motion (its ``segment`` says which:
+            the motion from pose ``segment`` to ``segment + 1``), or a free
+            result for the whole path.
+        """
+        return check_path(self, configurations, max_iterations=max_iterations)
+
+
+def _rebuild(
+    chain: Chain,
+    obstacles: tuple[FloatArray, ...],
+    bounds: FloatArray | None,
+    self_collision: bool,
+    tolerance: float,
+) -> CollisionChecker:
+    return CollisionChecker(chain, obstacles, bounds, self_collision=self_collision, tolerance=tolerance)
+
+
+def _check_polygon(vertices: ArrayLike, name: str) -> FloatArray:
+    try:
+        arr = np.array(vertices, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected polygon vertices of shape (k, 2), got {vertices!r}") from None
+    if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 3:
+        raise ValueError(
+            f"{name}: expected polygon vertices of shape (k, 2) with k >= 3, got shape {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: expected finite vertex coordinates, got {arr.tolist()!r}")
+    poly = Polygon(arr)
+    if not poly.is_valid or poly.area <= 0:
+        why = shapely.is_valid_reason(poly) if not poly.is_valid else "zero area"
+        raise ValueError(f"{name}: expected a simple polygon, got an invalid one ({why})")
+    arr.setflags(write=False)
+    return arr
+
+
+def _working_frame(chain: Chain, obstacles: tuple[FloatArray, ...], bounds: FloatArray | None) -> Frame:
+    """Centre and size of the scene: ``B`` if given, else everything the arm could meet."""
+    if bounds is not None:
+        lo, hi = bounds[:2], bounds[2:]
+    else:
+        pts = [chain.base - chain.reach, chain.base + chain.reach, *obstacles]
+        allp = np.vstack([np.atleast_2d(p) for p in pts])
+        lo, hi = allp.min(axis=0), allp.max(axis=0)
+    return Frame(origin=(lo + hi) / 2, scale=float(np.max(hi - lo)) / WORKING_SIZE)
+

@@ -1,0 +1,437 @@
+"""Swept-motion checks: is a whole joint-space motion free, not only its samples?
+
+The motion from ``theta_a`` to ``theta_b`` is the straight line in joint space,
+``theta(s) = theta_a + s (theta_b - theta_a)`` for ``s`` in ``[0, 1]`` (angles
+are not wrapped: the joints turn by exactly ``theta_b - theta_a``).
+
+Checking samples along it can miss a thin obstacle or a corner that a link
+sweeps past between two samples, and fcl's own continuous collision is built
+for rigid bodies: with its default settings it misses a link rotating about its
+joint through an obstacle, and a distal link does not move as one rigid screw
+when joint angles interpolate (``GUIDE.md`` section 1).
+
+Conservative advancement
+------------------------
+pfik certifies the motion piece by piece instead (conservative advancement,
+Mirtich 1996, with motion bounds for chains in the spirit of Schwarzer, Saha
+and Latombe 2005; see References). Along the motion every link heading turns
+at a constant rate, ``Phi_i = delta_0 + ... + delta_i`` radians per unit of
+``s``. A point of link ``i`` then moves at most ``V_i`` and accelerates at
+most ``A_i`` (scene units per unit of ``s``, and per unit of ``s`` squared)::
+
+    V_i = sum over m < i of L_m |Phi_m|    +  |Phi_i| r_i
+    A_i = sum over m < i of L_m Phi_m ** 2 +  Phi_i ** 2 r_i
+
+where ``r_i`` is the distance from joint ``i`` to the farthest point of link
+``i``. This is the lever-arm bound: turning joint ``j`` by ``d`` moves a point
+at most ``d`` times its distance from the joint
+(:meth:`pfik.Chain.link_lever_arms`), summed here link by link. Each step of
+the check asks how far the motion can go before anything *could* touch:
+
+* **obstacles** -- ``fcl.distance`` gives the clearance ``d`` of each link to
+  each nearby convex obstacle piece, and the nearest points. A link cannot
+  reach the piece before ``d / V_i`` (first order), nor before one of its
+  corners crosses the line that separates it from the piece (second order):
+  the line comes from the nearest points and is re-measured exactly in numpy,
+  and a corner at gap ``g`` from it, closing at rate ``r``, cannot cross while
+  ``g - r h - A_i h ** 2 / 2 > 0``. The second bound matters when a link
+  slides past a corner, where the first one creeps forward in ever smaller
+  steps.
+* **the border of B** -- the same corner-and-line bound, with the four walls.
+* **other links** (non-adjacent) -- both bounds, with the segment distance
+  and the line through the closest points of the two links.
+
+The largest step all constraints allow is taken, and the check ends when the
+steps pass ``s = 1`` (free) or when a clearance falls to a few contact bands
+(blocked there). fcl's distances are trusted only to within two bands (its
+error stayed below one in 33,000 trials here); the separating lines are
+re-measured exactly in numpy. Every bound errs on the safe side, so a motion
+reported free is free; a motion that only grazes something within a few
+contact bands is reported blocked.
+
+References
+----------
+* B. Mirtich, "Impulse-based dynamic simulation of rigid body systems", PhD
+  thesis, UC Berkeley, 1996 (conservative advancement).
+* F. Schwarzer, M. Saha, J.-C. Latombe, "Adaptive dynamic collision checking
+  for single and multiple articulated robots in complex environments", IEEE
+  Transactions on Robotics 21(3), 2005.
+* C. Ericson, *Real-Time Collision Detection*, Morgan Kaufmann, 2005
+  (closest points of two segments).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import fcl
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from pfik.collision.results import Contact, MotionCheck
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pfik.collision.checker import CollisionChecker
+
+__all__ = ["check_motion", "check_path", "closest_points", "segment_distance", "time_to_reach"]
+
+FloatArray = NDArray[np.float64]
+
+
+def closest_points(
+    p0: FloatArray, p1: FloatArray, q0: FloatArray, q1: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Closest points of segments ``p0 p1`` and ``q0 q1``, vectorised over leading axes.
+
+    Clamps the parameters of the two lines (Ericson, *Real-Time Collision
+    Detection*, section 5.1.9). Segments must have non-zero length.
+    """
+    d1, d2, r = p1 - p0, q1 - q0, p0 - q0
+    a = np.sum(d1 * d1, axis=-1)
+    e = np.sum(d2 * d2, axis=-1)
+    b = np.sum(d1 * d2, axis=-1)
+    c = np.sum(d1 * r, axis=-1)
+    f = np.sum(d2 * r, axis=-1)
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-300, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = (b * s + f) / e
+        s = np.where(t < 0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1, np.clip((b - c) / a, 0.0, 1.0), s))
+    t = np.clip(t, 0.0, 1.0)
+    return p0 + d1 * s[..., None], q0 + d2 * t[..., None]
+
+
+def segment_distance(p0: FloatArray, p1: FloatArray, q0: FloatArray, q1: FloatArray) -> FloatArray:
+    """Distance between segments ``p0 p1`` and ``q0 q1``, vectorised over leading axes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = np.array([[0.0, 0.0], [1.0, 0.0]])
+    >>> b = np.array([[2.0, 1.0], [2.0, 3.0]])
+    >>> float(segment_distance(a[0], a[1], b[0], b[1]))
+    1.4142135623730951
+    """
+    pa, pb = closest_points(p0, p1, q0, q1)
+    return np.sqrt(np.sum((pb - pa) ** 2, axis=-1))
+
+
+def time_to_reach(gap: FloatArray, rate: FloatArray, accel: FloatArray | float) -> FloatArray:
+    """Smallest ``h > 0`` with ``gap - rate * h - accel * h**2 / 2 = 0`` (``inf`` if none).
+
+    A quantity that is ``gap > 0`` now, shrinks at ``rate`` and whose rate
+    changes by at most ``accel`` per unit time stays positive for ``h`` below
+    this value.
+
+    Examples
+    --------
+    >>> float(time_to_reach(1.0, 2.0, 0.0)), float(time_to_reach(2.0, 0.0, 4.0))
+    (0.5, 1.0)
+    """
+    gap, rate, accel = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (gap, rate, accel)))
+    root = np.sqrt(rate * rate + 2.0 * accel * gap)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # Two forms of the same root, each free of cancellation on its side.
+        closing = 2.0 * gap / (rate + root)
+        opening = (root - rate) / accel
+    out = np.where(rate > 0, closing, opening)
+    return np.where(np.isnan(out), np.inf, out)
+
+
+class _Motion:
+    """Geometry of one straight joint-space motion, in the checker's working frame."""
+
+    def __init__(self, checker: CollisionChecker, a: FloatArray, b: FloatArray) -> None:
+        self.checker = checker
+        self.a, self.delta = a, b - a
+        self.rate = np.cumsum(self.delta)  # heading rates, radians per unit s
+        lengths, eps, hw = checker._lengths, checker._eps, checker._hw
+        # Farthest point of each grown link box from its joint.
+        self.radius = lengths + eps + hw
+        before = np.concatenate(([0.0], np.cumsum(lengths * np.abs(self.rate))[:-1]))
+        self.speed = before + np.abs(self.rate) * self.radius
+        before2 = np.concatenate(([0.0], np.cumsum(lengths * self.rate**2)[:-1]))
+        self.accel = before2 + self.rate**2 * self.radius
+        self._cache: dict[tuple[float, bool], tuple[FloatArray, FloatArray]] = {}
+
+    def corners(self, s: float, grown: bool) -> tuple[FloatArray, FloatArray]:
+        """Corner positions and velocities (per unit of s) of every link, each ``(n, 4, 2)``.
+
+        ``grown``: the link boxes grown by the contact band (for obstacles), else
+        the exact rectangles (for the border of B, which links may touch).
+        """
+        key = (s, grown)
+        if key in self._cache:
+            return self._cache[key]
+        if len(self._cache) > 4:
+            self._cache.clear()  # only the current step's are wanted again
+        ck = self.checker
+        lengths = ck._lengths
+        phi = np.cumsum(self.a + s * self.delta)
+        u = np.stack((np.cos(phi), np.sin(phi)), axis=-1)  # along each link
+        w = u[:, ::-1] * (-1.0, 1.0)  # across it
+        joints = ck._base + np.concatenate((np.zeros((1, 2)), np.cumsum(u * lengths[:, None], axis=0)[:-1]))
+        # Joint i moves with the links before it: sum of L_m Phi_m w_m for m < i.
+        joint_vel = np.concatenate(
+            (np.zeros((1, 2)), np.cumsum(w * (lengths * self.rate)[:, None], axis=0)[:-1])
+        )
+        pad, half = (ck._eps, ck._hw) if grown else (0.0, ck._width / 2)
+        along = np.stack((-pad + 0 * lengths, lengths + pad, lengths + pad, -pad + 0 * lengths), axis=1)
+        across = np.array([-half, -half, half, half])
+        pos = joints[:, None] + along[..., None] * u[:, None] + across[None, :, None] * w[:, None]
+        # A point at (along, across) in link i's frame turns with heading rate Phi_i.
+        vel = joint_vel[:, None] + self.rate[:, None, None] * (
+            along[..., None] * w[:, None] - across[None, :, None] * u[:, None]
+        )
+        self._cache[key] = pos, vel
+        return pos, vel
+
+
+def _single(checker: CollisionChecker, theta: ArrayLike, name: str) -> FloatArray:
+    th, batch = checker._configurations(theta, name)
+    if batch != ():
+        n = checker.chain.n_links
+        raise ValueError(f"{name}: expected one configuration of shape ({n},), got shape {(*batch, n)}")
+    return th[0]
+
+
+def _obstacle_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
+    """Largest safe step for the obstacles, the contact that limits it, and whether it is blocked.
+
+    Blocked: a link is within the contact band of an obstacle.
+    """
+    ck = motion.checker
+    g = ck._geom
+    if g.n_pieces == 0 or not np.any(motion.speed > 0):
+        return np.inf, None, False
+    eps = ck._eps
+    q = ck._poses((motion.a + s * motion.delta)[None])
+    # Only pieces a link could reach in the rest of the motion are asked.
+    reach = motion.speed * (1.0 - s) + eps
+    lo, hi = ck._piece_lo, ck._piece_hi
+    gx = np.maximum(lo[0] - (q.x + q.ex)[0, :, None], (q.x - q.ex)[0, :, None] - hi[0])
+    gy = np.maximum(lo[1] - (q.y + q.ey)[0, :, None], (q.y - q.ey)[0, :, None] - hi[1])
+    lower = np.hypot(np.maximum(gx, 0.0), np.maximum(gy, 0.0))  # (n, P)
+    links, pieces = np.nonzero((lower < reach[:, None]) & (motion.speed[:, None] > 0))
+    if links.size == 0:
+        return np.inf, None, False
+    quat, trans = ck._transforms(q, np.zeros_like(links), links)
+    dist = np.empty(links.size)
+    normal = np.zeros((links.size, 2))
+    request = fcl.DistanceRequest(enable_nearest_points=True)
+    nearest_contact: tuple[float, Contact | None] = (np.inf, None)
+    for j, (i, p) in enumerate(zip(links.tolist(), pieces.tolist())):
+        box = ck._links[i]
+        box.setQuatRotation(quat[j])
+        box.setTranslation(trans[j])
+        res = fcl.DistanceResult()
+        d = fcl.distance(box, g.objects[p], request, res)
+        dist[j] = d
+        if d <= eps:
+            if d < nearest_contact[0]:
+                nearest_contact = (d, Contact(i, "obstacle", int(g.owner[p])))
+            continue
+        gap = np.asarray(res.nearest_points[1][:2]) - np.asarray(res.nearest_points[0][:2])
+        norm = float(np.hypot(*gap))
+        if norm > 0:
+            normal[j] = gap / norm
+    if nearest_contact[1] is not None:
+        return 0.0, nearest_contact[1], True
+    # The separating line through fcl's nearest points, re-measured here
+    # exactly: the piece lies beyond min over its vertices of normal . v, and
+    # the link box's corners must stay short of it.
+    beyond = np.min(np.einsum("pkd,pd->pk", g.vertices[pieces], normal), axis=1)
+    pos, vel = motion.corners(s, grown=True)
+    ahead = np.einsum("pcd,pd->pc", pos[links], normal)  # (pairs, 4 corners)
+    closing = np.einsum("pcd,pd->pc", vel[links], normal)
+    gap = beyond[:, None] - ahead
+    ok = np.all(gap > 0, axis=1) & np.any(normal != 0, axis=1)
+    # First order: nothing of link i moves faster than speed_i. The distance
+    # is fcl's less two bands (its error was below one band in 33,000 trials
+    # here), or the exact gap across the line, whichever is larger.
+    clear = dist - 2 * eps
+    clear[ok] = np.maximum(clear[ok], gap[ok].min(axis=1))
+    step = np.maximum(clear, 0.0) / motion.speed[links]
+    if np.any(ok):
+        # Second order: a corner sliding along the line closes in slowly.
+        second = time_to_reach(gap[ok], closing[ok], motion.accel[links[ok], None]).min(axis=1)
+        step[ok] = np.maximum(step[ok], second)
+    j = int(np.argmin(step))
+    return float(step[j]), Contact(int(links[j]), "obstacle", int(g.owner[pieces[j]])), False
+
+
+def _bounds_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
+    """Largest safe step for the border of ``B``, its link, and whether a link is at the border."""
+    ck = motion.checker
+    b = ck._working_bounds
+    if b is None or not np.any(motion.speed > 0):
+        return np.inf, None, False
+    pos, vel = motion.corners(s, grown=False)
+    # Gap of every corner to each wall, and how fast it closes: (n, 4 corners, 4 walls).
+    gap = np.stack((pos[..., 0] - b[0], pos[..., 1] - b[1], b[2] - pos[..., 0], b[3] - pos[..., 1]), -1)
+    closing = np.stack((-vel[..., 0], -vel[..., 1], vel[..., 0], vel[..., 1]), -1)
+    moving = motion.speed > 0
+    stuck = moving[:, None, None] & (gap <= ck._eps) & (closing >= 0)
+    if np.any(stuck):
+        link = int(np.argwhere(stuck)[0, 0])
+        return 0.0, Contact(link, "bounds"), True
+    steps = time_to_reach(np.maximum(gap, 0.0), closing, motion.accel[:, None, None])
+    per_link = np.where(moving, steps.min(axis=(1, 2)), np.inf)
+    link = int(np.argmin(per_link))
+    return float(per_link[link]), Contact(link, "bounds"), False
+
+
+def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
+    """Largest safe step for pairs of non-adjacent links, the pair, and whether two links meet."""
+    ck = motion.checker
+    if not (ck.self_collision and ck._pairs.size):
+        return np.inf, None, False
+    i, k = ck._pairs[:, 0], ck._pairs[:, 1]
+    closing = motion.speed[i] + motion.speed[k]
+    if not np.any(closing > 0):
+        return np.inf, None, False
+    q = ck._poses((motion.a + s * motion.delta)[None])
+    half = np.stack((q.c[0], q.s[0]), axis=-1) * ck._half_length[:, None]
+    centre = np.stack((q.x[0], q.y[0]), axis=-1)
+    start, end = centre - half, centre + half
+    pa, pb = closest_points(start[i], end[i], start[k], end[k])
+    gap_vec = pb - pa
+    seg = np.hypot(gap_vec[:, 0], gap_vec[:, 1])
+    # Each grown box lies within hw + eps of its segment: a lower bound on
+    # their distance (exact side by side, low by up to the width end to end).
+    dist = seg - 2 * (ck._hw + ck._eps)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # First order: the two links close in at most speed_i + speed_k.
+        step = np.where(closing > 0, dist / closing, np.inf)
+        # Second order, across the line through the closest points: every
+        # corner of link k must stay beyond every corner of link i.
+        normal = gap_vec / seg[:, None]
+    pos, vel = motion.corners(s, grown=True)
+    gap = np.einsum("pbd,pd->pb", pos[k], normal)[:, None, :] - np.einsum(
+        "pad,pd->pa", pos[i], normal
+    )[:, :, None]  # (pairs, 4 corners of i, 4 corners of k)
+    rate = np.einsum("pad,pd->pa", vel[i], normal)[:, :, None] - np.einsum(
+        "pbd,pd->pb", vel[k], normal
+    )[:, None, :]
+    # Separated by more than twice the band (the steps below keep one band).
+    apart = np.all(gap > 2 * ck._eps, axis=(1, 2))
+    near = (dist <= ck._eps) & (closing > 0) & ~apart
+    if np.any(near):
+        j = int(np.flatnonzero(near)[0])
+        return 0.0, Contact(int(i[j]), "self", int(k[j])), True
+    ok = apart & (closing > 0)
+    if np.any(ok):
+        accel = (motion.accel[i] + motion.accel[k])[ok, None, None]
+        second = time_to_reach(gap[ok] - ck._eps, rate[ok], accel).min(axis=(1, 2))
+        step[ok] = np.maximum(step[ok], second)
+    j = int(np.argmin(step))
+    return float(step[j]), Contact(int(i[j]), "self", int(k[j])), False
+
+
+#: Steps (in s) below this make no progress: the motion is stopped there.
+_STALL = 1e-12
+
+
+def check_motion(
+    checker: CollisionChecker,
+    theta_a: ArrayLike,
+    theta_b: ArrayLike,
+    *,
+    max_iterations: int = 10_000,
+) -> MotionCheck:
+    """Whether the straight joint-space motion ``theta_a -> theta_b`` is free throughout.
+
+    Parameters
+    ----------
+    checker : CollisionChecker
+        Obstacles, environment and self-collision setting to check against.
+    theta_a, theta_b : (n,) array_like
+        Start and end configurations, radians.
+    max_iterations : int, optional
+        Give up (and report the motion as not free, reason
+        ``"iteration_limit"``) after this many advancement steps.
+
+    Returns
+    -------
+    MotionCheck
+        True when free; otherwise ``fraction`` is the first blocked fraction of
+        the motion and ``contact`` says what blocks it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pfik import Chain
+    >>> from pfik.collision import CollisionChecker
+    >>> wall = [(1.0, 0.5), (1.2, 0.5), (1.2, 3.0), (1.0, 3.0)]
+    >>> checker = CollisionChecker(Chain([2.0]), [wall])
+    >>> bool(checker.is_free([0.0])), bool(checker.is_free([np.pi / 2]))
+    (True, True)
+    >>> result = check_motion(checker, [0.0], [np.pi / 2])
+    >>> result.free, result.contact
+    (False, Contact(link=0, kind='obstacle', other=0))
+    """
+    if int(max_iterations) < 1:
+        raise ValueError(f"max_iterations: expected an integer >= 1, got {max_iterations!r}")
+    a = _single(checker, theta_a, "theta_a")
+    b = _single(checker, theta_b, "theta_b")
+    report = checker.contacts(a)
+    if report.colliding:
+        return MotionCheck(False, 0.0, a, report.first(), 0, "start_in_collision")
+    motion = _Motion(checker, a, b)
+    s, iterations = 0.0, 0
+    while True:
+        iterations += 1
+        theta = a + s * motion.delta
+        step, limit = np.inf, None
+        for constraint in (_bounds_step, _self_step, _obstacle_step):
+            h, contact, blocked = constraint(motion, s)
+            if blocked:
+                return MotionCheck(False, s, theta, contact, iterations, "contact")
+            if h < step:
+                step, limit = h, contact
+        if s + step >= 1.0:
+            return MotionCheck(True, 1.0, b, None, iterations, "free")
+        if step < _STALL:
+            # Closing in on a contact the bounds cannot resolve further.
+            return MotionCheck(False, s, theta, limit, iterations, "contact")
+        if iterations >= max_iterations:
+            return MotionCheck(False, s, theta, limit, iterations, "iteration_limit")
+        s += step
+
+
+def check_path(
+    checker: CollisionChecker, configurations: ArrayLike, *, max_iterations: int = 10_000
+) -> MotionCheck:
+    """Check the motions between consecutive configurations of a path.
+
+    Parameters
+    ----------
+    configurations : (m, n) array_like
+        The path, radians, ``m >= 1``.
+
+    Returns
+    -------
+    MotionCheck
+        The first blocked motion's result (``segment`` says which), else a free
+        result whose ``iterations`` is the total.
+    """
+    path, batch = checker._configurations(configurations, "configurations")
+    n = checker.chain.n_links
+    if len(batch) != 1:
+        raise ValueError(
+            f"configurations: expected a path of shape (m, {n}), got shape {(*batch, n)}"
+        )
+    if len(path) == 1:
+        report = checker.contacts(path[0])
+        if report.colliding:
+            return MotionCheck(False, 0.0, path[0], report.first(), 0, "start_in_collision")
+        return MotionCheck(True, 1.0, path[0], None, 0, "free")
+    total = 0
+    for seg in range(len(path) - 1):
+        res = check_motion(checker, path[seg], path[seg + 1], max_iterations=max_iterations)
+        total += res.iterations
+        if not res.free:
+            return MotionCheck(
+                False, res.fraction, res.configuration, res.contact, total, res.reason, seg
+            )
+    return MotionCheck(True, 1.0, path[-1], None, total, "free", len(path) - 2)

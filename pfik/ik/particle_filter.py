@@ -1,0 +1,1022 @@
+"""Inverse kinematics as state estimation: a particle filter over joint angles.
+
+Sections 3 and 4 of the paper, after Courty & Arnaud (2008). The *state* is
+the joint-angle vector ``theta`` (radians, relative convention of
+:mod:`pfik.chain`); the *observation* is "the end-effector is at the target
+and no link touches an obstacle". A cloud of ``N`` particles -- candidate
+configurations -- goes through the paper's five stages, one method each, so
+a notebook can step through them like a filterpy filter:
+
+1. :meth:`ParticleFilterIK.initialise` -- ``N`` particles drawn around the
+   initial configuration (Gaussian of width ``sigma``), equal weights. The
+   first particle is the initial configuration itself, so a solve never
+   ends farther from the target than where it started.
+2. :meth:`~ParticleFilterIK.predict` (exploration) -- every particle moves.
+   A fraction ``guided`` of them, chosen at random, swings its base joint
+   towards the target and takes a damped least-squares step (the paper's
+   "proximity to the target"); the others take a Gaussian random-walk step.
+   Angles are wrapped to ``[-pi, pi)`` and clipped to the joint limits.
+3. :meth:`~ParticleFilterIK.update` (weight calculation) -- the weight is
+   the proximity of the end-effector to the target times the feasibility
+   factor ``fac()`` of section 4.1 (0 in collision, outside ``B`` or beyond
+   the joint limits), times a mild preference for poses near the start.
+4. :meth:`~ParticleFilterIK.resample` (selection) -- when the effective
+   sample size falls below ``ess_threshold * N``, filterpy's resampling
+   scheme clones heavy particles and drops light ones (by default only when
+   fewer than three particles in four are guided; see ``ess_threshold``).
+5. :meth:`~ParticleFilterIK.mutate` -- zero-weight particles (infeasible,
+   or negligible) are replaced by perturbed clones of heavy ones; when every
+   particle is infeasible the cloud is regenerated.
+
+:meth:`~ParticleFilterIK.estimate` returns the best *feasible* particle seen
+so far -- never a weighted mean of angles, which could itself collide.
+:meth:`~ParticleFilterIK.solve` runs stages 2-5 until the end-effector is
+within ``tolerance`` of the target or ``max_iterations`` is reached.
+
+How the filter reaches tight tolerances
+---------------------------------------
+A pure random walk of fixed width moves the end-effector by about
+``sigma * reach`` per step and cannot settle closer than that, so the
+exploration adapts to the error in three ways (``guided=0, adaptive=False``
+switches them all off and leaves the plain filter of the paper and of
+Courty & Arnaud):
+
+* **Guided particles.** Each predict, every particle is guided with
+  probability ``guided`` (default 0.75): it moves by the damped least-squares
+  step ``J^T (J J^T + lambda^2 I)^-1 e`` with the error-dependent damping
+  ``lambda^2 = c |e|^2`` of Sugihara (2011). The step is well defined at
+  singular poses (all angles zero), moves the joints by at most
+  ``1 / (2 sqrt(c))`` radians (in norm), and converges quadratically near the
+  target.
+  Each guided particle draws its own ``c`` log-uniformly from ``damping``, so
+  clones of one particle try bold and cautious steps, and selection keeps
+  whichever worked: a line search done by the particle cloud.
+* **Swing.** Before that step a guided particle turns its base joint so
+  that the end-effector points at the target. Turning the base keeps the
+  end-effector's distance from the base, and of all such poses this one is
+  the closest to the target, so the swing never makes a particle worse; it
+  fixes the direction at once and leaves the damped least-squares step only
+  the distance to correct. It is cheap because turning the base turns every
+  joint-to-end-effector offset alike (one complex multiplication), and it
+  cuts the iterations from the straight start from about five to three.
+* **Adaptive width.** A random-walk particle with end-effector error ``e``
+  uses width ``min(sigma, e / (2 ||J||_F))`` radians: the walk explores at
+  the scale of its own error, so it keeps improving as the error shrinks.
+
+The weights are a fitness recomputed every iteration (as in the paper),
+``exp(-e^2 / (2 s^2))`` with ``s`` the smallest error among the feasible
+particles: the likelihood's width follows the error too, and a particle
+twice as far from the target as the best weighs ``exp(-3/2)`` times as much.
+Because the proposal is not the random walk alone, the weights are not corrected by the
+proposal density: the filter is used, as in the paper, as a stochastic
+search for a good pose, not to estimate a posterior.
+
+Preferring poses near the start
+-------------------------------
+The planner chains solves, each starting from the previous pose, and needs
+each answer close to its start. Three things see to that: the damped
+least-squares step is the minimum-norm joint motion; the weights carry a
+von Mises factor ``exp(kappa sum_j cos(theta_j - theta0_j))`` with
+``kappa = 1 / start_scale^2``, about ``exp(-(d / start_scale)^2 / 2)`` for a
+joint-space distance ``d`` (radians) from the start; and among particles
+within ``tolerance`` the estimate is the one nearest the start.
+
+References
+----------
+N. Courty, E. Arnaud, "Inverse kinematics using sequential Monte Carlo
+methods", Articulated Motion and Deformable Objects (AMDO 2008), LNCS 5098.
+
+T. Sugihara, "Solvability-unconcerned inverse kinematics by the
+Levenberg-Marquardt method", IEEE Trans. Robotics 27(5), 2011.
+
+R. Labbe, *FilterPy* (``filterpy.monte_carlo`` resampling).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from shapely.geometry import Point, Polygon
+
+from pfik._random import RNGLike, as_generator
+from pfik._validate import as_finite_array
+from pfik.chain import Chain, wrap_angles
+from pfik.ik._feasibility import Checker, make_checker, polygons_of
+from pfik.ik.resampling import SCHEMES, Resampler, effective_sample_size
+from pfik.ik.result import IKResult, IterationRecord
+
+__all__ = ["ParticleFilterIK"]
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+_TWO_PI = 2.0 * np.pi
+_TINY = float(np.finfo(float).tiny)
+
+
+def _check_target(target: ArrayLike, name: str = "target") -> FloatArray:
+    return as_finite_array(target, name, (2,))
+
+
+class ParticleFilterIK:
+    """Particle-filter inverse kinematics for a planar chain (sections 3-4).
+
+    Parameters
+    ----------
+    chain : Chain
+        The arm. Its joint limits, when set, bound every particle.
+    checker : object with ``in_collision(thetas)``, optional
+        Collision checker for the feasibility factor, e.g.
+        :class:`pfik.collision.CollisionChecker`. Built from ``obstacles``
+        when not given; ``None`` and no obstacles means free space.
+    bounds : (4,) array_like, optional
+        Environment ``B`` as ``(xmin, ymin, xmax, ymax)`` in scene units:
+        particles with a joint outside it are infeasible. Usually the checker
+        knows ``B`` already; give it here for a free-space solve inside a box.
+    obstacles : sequence of (k, 2) array_like, optional
+        Obstacle polygons (scene units), used to build a checker when
+        ``checker`` is None and to tell when a target lies inside one.
+    n_particles : int
+        Number of particles ``N``; the paper uses 5-30 (25 in its
+        experiments). Default 25.
+    sigma : float
+        Width (radians) of the Gaussian used to spread the initial cloud and,
+        at most, of the random-walk steps; the paper's range is 0.01-0.035.
+        Default 0.03.
+    resampling : {"systematic", "stratified", "residual", "multinomial"}
+        filterpy scheme of the resample stage. Default ``"systematic"``.
+    ess_threshold : float or None
+        Resample when the effective sample size falls below
+        ``ess_threshold * N``; in ``[0, 1]``: 1 resamples every iteration, 0
+        never. ``None`` (default) picks 0.5, the textbook value, when fewer
+        than three particles in four are guided (the random walk needs the
+        selection: without it the paper's filter fails far more often), and
+        0 from ``guided=0.75`` (the default) up. There the weights are so
+        peaked that the ESS is nearly always below any threshold, the
+        mutation stage already replaces every negligible particle by a clone
+        of a heavy one, and over 600 random targets resampling on top of that
+        gave no fewer iterations (more in clutter) while costing about a third
+        of a free-space solve (filterpy draws from numpy's global random
+        state, which must be saved and restored around it).
+    guided : float
+        Probability, per particle and iteration, of a damped least-squares
+        step instead of a random-walk step; in ``[0, 1]``. 0 gives the pure
+        random-walk filter. Default 0.75.
+    adaptive : bool
+        Shrink the random-walk width with each particle's error (see the
+        module docstring). Default True.
+    start_scale : float
+        Joint-space distance (radians) over which the weights' preference for
+        poses near the start decays; ``inf`` switches it off. Default ``pi``.
+    patience : int or None
+        Iterations without a 1 % improvement of the best error after which
+        :meth:`mutate` re-spreads the lighter half of the cloud (a way out of
+        a local minimum against an obstacle); ``None`` never does. Default 3.
+    swing : bool
+        Before its damped least-squares step, a guided particle turns its
+        base joint so that the end-effector points at the target (see the
+        module docstring). Default True.
+    damping : (float, float)
+        Range ``(low, high)`` of the factor ``c`` in the guided step's
+        damping ``lambda^2 = c |e|^2``; each guided particle draws ``c``
+        log-uniformly from it. Smaller is bolder (0.5 is Sugihara's choice).
+        Default ``(0.002, 0.2)``.
+    self_collision : bool
+        When a checker is built from ``obstacles``: also reject poses where
+        non-adjacent links touch. Default True.
+
+    Attributes
+    ----------
+    particles : (N, n) ndarray
+        Current joint angles of the particles, radians.
+    weights : (N,) ndarray
+        Current normalised weights.
+    errors : (N,) ndarray
+        End-effector distance to the target of each particle at the last
+        update, scene units (NaN before the first update).
+    feasible : (N,) ndarray of bool
+        ``fac()`` of each particle at the last update.
+
+    Examples
+    --------
+    Solve in one call:
+
+    >>> import pfik
+    >>> arm = pfik.Chain([1.0, 0.8, 0.6])
+    >>> pf = ParticleFilterIK(arm)
+    >>> res = pf.solve((1.2, 0.9), initial=[0.0, 0.0, 0.0], tolerance=1e-6, rng=0)
+    >>> res.success, bool(res.error <= 1e-6)
+    (True, True)
+
+    Or step through the stages, as in notebook 04:
+
+    >>> pf.initialise([0.0, 0.0, 0.0], rng=1)
+    >>> pf.update((1.2, 0.9))
+    >>> pf.predict()
+    >>> pf.update((1.2, 0.9))
+    >>> resampled = pf.resample()
+    >>> replaced = pf.mutate()
+    >>> theta, error = pf.estimate()
+    >>> theta.shape
+    (3,)
+    """
+
+    def __init__(
+        self,
+        chain: Chain,
+        checker: Checker | None = None,
+        bounds: ArrayLike | None = None,
+        *,
+        obstacles: Sequence[ArrayLike] | None = None,
+        n_particles: int = 25,
+        sigma: float = 0.03,
+        resampling: str = "systematic",
+        ess_threshold: float | None = None,
+        guided: float = 0.75,
+        adaptive: bool = True,
+        start_scale: float = np.pi,
+        damping: tuple[float, float] = (0.002, 0.2),
+        patience: int | None = 3,
+        swing: bool = True,
+        self_collision: bool = True,
+    ) -> None:
+        if not isinstance(chain, Chain):
+            raise ValueError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
+        if isinstance(n_particles, bool) or not isinstance(n_particles, (int, np.integer)) or (
+            n_particles < 1
+        ):
+            raise ValueError(f"n_particles: expected an integer >= 1, got {n_particles!r}")
+        sigma = float(sigma)
+        if not (np.isfinite(sigma) and sigma > 0):
+            raise ValueError(f"sigma: expected a finite width > 0 in radians, got {sigma!r}")
+        if resampling not in SCHEMES:
+            raise ValueError(f"resampling: expected one of {sorted(SCHEMES)}, got {resampling!r}")
+        if ess_threshold is None:
+            # Measured (notebook 04, benchmarks/ik.py): the random-walk filter
+            # needs selection; with guided particles, the mutation stage's
+            # cloning is selection enough, and resampling only costs time.
+            ess_threshold = 0.0 if guided >= 0.75 else 0.5
+        for name, value in (("ess_threshold", ess_threshold), ("guided", guided)):
+            if not (np.isfinite(value) and 0.0 <= value <= 1.0):
+                raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
+        start_scale = float(start_scale)
+        if not start_scale > 0:
+            raise ValueError(f"start_scale: expected a distance > 0 in radians, got {start_scale!r}")
+        damp = np.asarray(damping, dtype=float) if np.ndim(damping) == 1 else np.zeros(0)
+        if damp.shape != (2,) or not (0 < damp[0] <= damp[1] < np.inf):
+            raise ValueError(f"damping: expected a pair (low, high) with 0 < low <= high, "
+                             f"got {damping!r}")
+        damping = (float(damp[0]), float(damp[1]))
+        if patience is not None and (
+            isinstance(patience, bool) or not isinstance(patience, (int, np.integer))
+            or patience < 1
+        ):
+            raise ValueError(f"patience: expected an integer >= 1 or None, got {patience!r}")
+
+        self.chain = chain
+        self.n_particles = int(n_particles)
+        self.sigma = sigma
+        self.resampling = resampling
+        self.ess_threshold = float(ess_threshold)
+        self.guided = float(guided)
+        self.adaptive = bool(adaptive)
+        self.start_scale = start_scale
+        self.patience = None if patience is None else int(patience)
+        self.swing = bool(swing)
+        self.bounds = None if bounds is None else as_finite_array(bounds, "bounds", (4,))
+        if self.bounds is not None and not (
+            self.bounds[0] < self.bounds[2] and self.bounds[1] < self.bounds[3]
+        ):
+            raise ValueError(
+                f"bounds: expected (xmin, ymin, xmax, ymax) with xmin < xmax and ymin < ymax, "
+                f"got {self.bounds.tolist()}"
+            )
+        polys = None
+        if obstacles is not None:
+            polys = [
+                as_finite_array(p, f"obstacles[{i}]", (-1, 2)) for i, p in enumerate(obstacles)
+            ]
+        if checker is None and polys:
+            checker = make_checker(chain, polys, self.bounds, self_collision)
+        if checker is not None and not callable(getattr(checker, "in_collision", None)):
+            raise ValueError(
+                f"checker: expected an object with an in_collision(thetas) method, "
+                f"got {type(checker).__name__}"
+            )
+        self.checker = checker
+        self.obstacles = polys if polys is not None else polygons_of(checker)
+        self._resampler = Resampler(resampling)
+
+        # Fixed pieces of the forward kinematics, kept here to skip validation
+        # in the inner loop (the filter's particles are always well formed).
+        self._lengths = np.asarray(chain.lengths, dtype=float)
+        self._base = np.asarray(chain.base, dtype=float)
+        self._limits = None if chain.limits is None else np.asarray(chain.limits, dtype=float)
+        self._reach = chain.reach
+        self._base_c = complex(self._base[0], self._base[1])
+        self._damping = damping
+        self._damping_ratio = damping[1] / damping[0]
+        # Keeps the 2x2 system invertible when a particle sits on the target.
+        self._lambda_floor = 1e-18 * self._reach**2
+        self._kappa = 0.0 if np.isinf(start_scale) else 1.0 / start_scale**2
+
+        # State (filterpy style: public arrays a notebook can look at).
+        n, m = self.n_particles, chain.n_links
+        self.particles: FloatArray = np.zeros((n, m))
+        self.weights: FloatArray = np.full(n, 1.0 / n)
+        self.errors: FloatArray = np.full(n, np.nan)
+        self.feasible: NDArray[np.bool_] = np.ones(n, dtype=bool)
+        self.guided_mask: NDArray[np.bool_] = np.zeros(n, dtype=bool)
+        self.step_sigma: FloatArray = np.full(n, sigma)
+        self.target: FloatArray | None = None
+        self.initial: FloatArray = np.zeros(m)
+        self.tolerance = 1e-3
+        self.rng: np.random.Generator = as_generator(0)
+        self.last_indexes: NDArray[np.intp] | None = None
+        self._target_c = 0j
+        self._kin: tuple[ComplexArray, ComplexArray] | None = None
+        self._best: FloatArray | None = None
+        self._best_error = np.inf
+        self._best_distance = np.inf
+        self._failures = 0
+        self._stall = 0
+        self._respreads = 0
+        self._last_free: FloatArray | None = None
+        self._all_feasible = np.ones(n, dtype=bool)
+        self._all_feasible.setflags(write=False)
+
+    def __repr__(self) -> str:
+        return (
+            f"ParticleFilterIK({self.chain!r}, n_particles={self.n_particles}, "
+            f"sigma={self.sigma}, resampling={self.resampling!r}, guided={self.guided}, "
+            f"checker={type(self.checker).__name__ if self.checker is not None else None})"
+        )
+
+    # -- kinematics of the whole cloud ---------------------------------------
+    # Points of the plane are complex numbers here: a link of length L at
+    # heading phi is L exp(i phi), so the forward kinematics of the whole cloud
+    # is one cumulative sum, and the Jacobian column of joint j is i r_j, with
+    # r_j the offset from joint j to the end-effector. Fewer, larger numpy
+    # calls keep an iteration of 25 particles in tens of microseconds.
+    def _forward(self, theta: FloatArray) -> tuple[ComplexArray, ComplexArray]:
+        """End-effectors ``(N,)`` and offsets ``r`` ``(N, n)`` from each joint to them."""
+        z = np.exp(theta.cumsum(axis=1) * 1j)
+        z *= self._lengths
+        cz = z.cumsum(axis=1)
+        r = cz[:, -1:] - cz
+        r += z  # r_j = sum of z_k for k >= j, kept contiguous
+        return cz[:, -1] + self._base_c, r
+
+    def _kinematics(self) -> tuple[ComplexArray, ComplexArray]:
+        if self._kin is None:
+            self._kin = self._forward(self.particles)
+        return self._kin
+
+    def _project(self, theta: FloatArray) -> FloatArray:
+        """Wrap to [-pi, pi) and clip into the joint limits (in place)."""
+        theta += np.pi
+        theta %= _TWO_PI
+        theta -= np.pi
+        if self._limits is not None:
+            np.clip(theta, self._limits[:, 0], self._limits[:, 1], out=theta)
+        return theta
+
+    def _fac(self, theta: FloatArray, ee: ComplexArray, r: ComplexArray) -> NDArray[np.bool_] | None:
+        """Feasibility factor of section 4.1 for every particle; None means all 1."""
+        if self._limits is None and self.bounds is None and self.checker is None:
+            return None
+        ok = np.ones(theta.shape[0], dtype=bool)
+        if self._limits is not None:
+            w = (theta + np.pi) % _TWO_PI - np.pi
+            ok &= np.all((w >= self._limits[:, 0]) & (w <= self._limits[:, 1]), axis=1)
+        if self.bounds is not None:
+            # Links are convex (segments or rectangles): they stay in the box B
+            # when all their corners do, and a corner is at most thickness / 2
+            # from a joint. Joint j sits at ee - r_j.
+            joints = np.concatenate((ee[:, None] - r, ee[:, None]), axis=1)
+            h = self.chain.thickness / 2
+            b = self.bounds
+            ok &= np.all(
+                (joints.real >= b[0] + h) & (joints.real <= b[2] - h)
+                & (joints.imag >= b[1] + h) & (joints.imag <= b[3] - h),
+                axis=1,
+            )
+        if self.checker is not None and ok.any():
+            idx = np.flatnonzero(ok)
+            ok[idx] = ~np.asarray(self.checker.in_collision(theta[idx]), dtype=bool)
+        return ok
+
+    # -- stage 1 --------------------------------------------------------------
+    def initialise(self, initial: ArrayLike, rng: RNGLike = None) -> None:
+        """Stage 1: ``N`` particles around ``initial``, equal weights.
+
+        Particle 0 is ``initial`` itself; the others are ``initial`` plus
+        Gaussian noise of width ``sigma`` radians in every joint (wrapped,
+        clipped to the limits). Resets the estimate.
+
+        Parameters
+        ----------
+        initial : (n,) array_like
+            Start configuration, radians.
+        rng : int, numpy.random.Generator or None
+            Source of every random draw until the next ``initialise``.
+        """
+        theta0 = as_finite_array(initial, "initial", (self.chain.n_links,))
+        self._initialise(theta0, as_generator(rng))
+
+    def _initialise(self, theta0: FloatArray, gen: np.random.Generator) -> None:
+        self.rng = gen
+        self.initial = theta0
+        cloud = theta0 + self.sigma * gen.standard_normal((self.n_particles, theta0.size))
+        self.particles = self._project(cloud)
+        first = _wrap_exact(theta0)
+        if self._limits is not None:
+            first = np.clip(first, self._limits[:, 0], self._limits[:, 1])
+        self.particles[0] = first  # the start itself, bit for bit when in range
+        n = self.n_particles
+        self.weights = np.full(n, 1.0 / n)
+        self.errors = np.full(n, np.nan)
+        self.feasible = np.ones(n, dtype=bool)
+        self.guided_mask = np.zeros(n, dtype=bool)
+        self.step_sigma = np.full(n, self.sigma)
+        self.last_indexes = None
+        self._kin = None
+        self._best = None
+        self._best_error = np.inf
+        self._best_distance = np.inf
+        self._failures = 0
+        self._stall = 0
+        self._respreads = 0
+
+    # -- stage 2 --------------------------------------------------------------
+    def predict(self, target: ArrayLike | None = None) -> None:
+        """Stage 2 (exploration): move every particle.
+
+        A particle is *guided* with probability ``guided``: it turns its base
+        joint to point the end-effector at ``target`` (when ``swing``), then
+        takes the damped least-squares step ``J^T (J J^T + lambda^2 I)^-1 e`` towards
+        ``target``, with ``lambda^2 = c |e|^2`` and ``c`` drawn per particle
+        log-uniformly in ``damping`` (so clones of one particle try different
+        step lengths). The others take a Gaussian random-walk step of width
+        ``min(sigma, |e| / (2 ||J||_F))`` radians when ``adaptive``
+        (``sigma`` otherwise). Angles are wrapped to ``[-pi, pi)`` and clipped
+        into the joint limits.
+
+        Parameters
+        ----------
+        target : (2,) array_like, optional
+            Where the guided particles head, scene units. Default: the target
+            of the last :meth:`update`; with neither, every particle walks.
+        """
+        if target is not None:
+            self._set_target(_check_target(target))
+        self._predict()
+
+    def _set_target(self, target: FloatArray) -> None:
+        self.target = target
+        self._target_c = complex(target[0], target[1])
+
+    def _predict(self) -> None:
+        theta = self.particles
+        n = theta.shape[0]
+        noise = self.rng.standard_normal(theta.shape)
+        if self.target is None:
+            self.guided_mask = np.zeros(n, dtype=bool)
+            self.step_sigma = np.full(n, self.sigma)
+            self.particles = self._project(theta + self.sigma * noise)
+            self._kin = None
+            return
+        ee, r = self._kinematics()
+        to_target = self._target_c - self._base_c  # target seen from the base
+        rel = ee - self._base_c if self._base_c else ee
+        err = to_target - rel
+        e = np.abs(err)
+        rv = r.view(np.float64)
+        s1 = np.einsum("ij,ij->i", rv, rv)  # ||J||_F^2 = trace(J J^T)
+        if self.adaptive:
+            # Walk at the scale of the particle's own error (|J d| ~ ||J||_F |d|).
+            sig = np.minimum(self.sigma, e / np.sqrt(4.0 * s1 + 1e-300))
+        else:
+            sig = np.full(n, self.sigma)
+        step = noise * sig[:, None]
+        guided = self.rng.random(n) < self.guided
+        if guided.any():
+            reach_to_target = abs(to_target)
+            turn = None
+            if self.swing and reach_to_target > 1e-12 * self._reach:
+                # Turn the base so the end-effector points at the target: the
+                # closest pose at the same distance from the base. Turning the
+                # base turns every offset r_j alike, a complex rotation.
+                u = to_target * rel.conj()
+                rot = u / (np.abs(u) + 1e-300)
+                turn = np.angle(u)
+                r = r * rot[:, None]
+                radius = np.abs(rel)
+                err = to_target * (1.0 - radius / reach_to_target)
+                e2 = (reach_to_target - radius) ** 2
+            else:
+                e2 = e * e
+            # Damped least squares, lambda^2 = c |e|^2. With complex e,
+            # J J^T e = (s1 / 2) e - (s2 / 2) conj(e), so solving
+            # (J J^T + lambda^2) y = e means alpha y - beta conj(y) = e:
+            c = self._damping[0] * self._damping_ratio ** self.rng.random(n)
+            alpha = 0.5 * s1 + c * e2 + self._lambda_floor
+            beta = 0.5 * np.einsum("ij,ij->i", r, r)
+            y = (alpha * err + beta * err.conj()) / (alpha * alpha - np.abs(beta) ** 2)
+            dls = (r.conj() * y[:, None]).imag  # J^T y
+            if turn is not None:
+                dls[:, 0] += turn
+            step[guided] = dls[guided]
+            sig[guided] = 0.0
+        self.guided_mask = guided
+        self.step_sigma = sig
+        theta = theta + step
+        self.particles = self._project(theta)
+        self._kin = None
+
+    # -- stage 3 --------------------------------------------------------------
+    def update(self, target: ArrayLike) -> None:
+        """Stage 3 (weight calculation): proximity to ``target`` times ``fac()``.
+
+        ``w_i = fac(theta_i) exp(-e_i^2 / (2 s^2)) exp(kappa sum_j cos(theta_ij - theta0_j))``,
+        normalised, where ``e_i`` is the end-effector's distance to the target
+        (scene units), ``s`` the smallest ``e`` among the feasible particles,
+        and the last factor a von Mises preference for the start ``theta0``
+        with ``kappa = 1 / start_scale^2`` (for small differences it is
+        ``exp(-(d / start_scale)^2 / 2)`` with ``d`` the joint-space distance).
+        When no particle is feasible all weights are zero (see :meth:`mutate`).
+        Also records the best feasible particle for :meth:`estimate`.
+
+        Parameters
+        ----------
+        target : (2,) array_like
+            Target position of the end-effector, scene units.
+        """
+        self._set_target(_check_target(target))
+        self._update()
+
+    def _update(self) -> None:
+        ee, r = self._kinematics()
+        err = np.abs(ee - self._target_c)
+        e2 = err * err
+        ok = self._fac(self.particles, ee, r)
+        self.errors = err
+        if ok is None:
+            self.feasible = self._all_feasible  # shared, never written in place
+            s2 = float(e2.min())
+        else:
+            self.feasible = ok
+            if not ok.any():
+                self.weights = np.zeros(err.shape)
+                self._stall += 1
+                return
+            s2 = float(e2[ok].min())
+        # Width of the likelihood: the best feasible particle's error. Strong
+        # selection, and it shrinks as the cloud closes in on the target.
+        logw = e2 * (-0.5 / max(s2, _TINY))
+        if self._kappa > 0:
+            logw += self._kappa * np.cos(self.particles - self.initial).sum(axis=1)
+        if ok is not None:
+            logw[~ok] = -np.inf
+        w = np.exp(logw - logw.max())
+        w /= w.sum()
+        self.weights = w
+        before = self._best_error
+        self._remember_best(err, ok)
+        self._stall = 0 if self._best_error < 0.99 * before else self._stall + 1
+
+    def _remember_best(self, err: FloatArray, ok: NDArray[np.bool_] | None) -> None:
+        # Within tolerance, the candidate nearest the start wins; otherwise the
+        # smallest error does. A pose within tolerance beats any that is not.
+        cand = err if ok is None else np.where(ok, err, np.inf)
+        i = int(cand.argmin())
+        tol = self.tolerance
+        if cand[i] <= tol:
+            inside = np.flatnonzero(cand <= tol)
+            delta = (self.particles[inside] - self.initial + np.pi) % _TWO_PI - np.pi
+            dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+            k = int(np.argmin(dist))
+            if self._best_error > tol or dist[k] < self._best_distance:
+                self._set_best(int(inside[k]), float(err[inside[k]]), float(dist[k]))
+        elif cand[i] < self._best_error:
+            self._set_best(i, float(err[i]), np.inf)
+
+    def _set_best(self, i: int, err: float, dist: float) -> None:
+        self._best = self.particles[i].copy()
+        self._best_error = err
+        self._best_distance = dist
+
+    def _consider_initial(self) -> None:
+        """Make the start a candidate estimate, if it is feasible (solve only)."""
+        theta0 = self.initial[None, :]
+        ee, r = self._forward(theta0)
+        if self._last_free is not None and np.all(
+            np.abs((self.initial - self._last_free + np.pi) % _TWO_PI - np.pi) <= 1e-12
+        ):
+            # The planner starts each stage where the last one ended: a pose
+            # this filter returned (up to rounding, 1e-12 rad, far inside the
+            # checkers' contact band) is known to be free: skip the checker.
+            ok = None
+        else:
+            ok = self._fac(theta0, ee, r)
+        if ok is None or ok[0]:
+            self._best = self.initial.copy()
+            self._best_error = float(np.abs(ee[0] - self._target_c))
+            self._best_distance = 0.0
+
+    # -- stage 4 --------------------------------------------------------------
+    def resample(self) -> bool:
+        """Stage 4 (selection): filterpy resampling when the ESS is low.
+
+        Runs the ``resampling`` scheme when the effective sample size
+        ``1 / sum(w^2)`` of the weights falls below ``ess_threshold * N``;
+        afterwards the weights are equal. Never runs on all-zero weights
+        (there is nothing to select; :meth:`mutate` regenerates the cloud).
+        The indexes filterpy chose are kept in ``last_indexes``.
+
+        Returns
+        -------
+        bool
+            Whether the cloud was resampled.
+        """
+        self.last_indexes = None
+        w = self.weights
+        n = self.n_particles
+        total = w.sum()
+        if not total > 0 or total * total >= self.ess_threshold * n * np.dot(w, w):
+            return False
+        if self._resampler._session is not None:
+            idx = self._resampler(w)
+        else:
+            idx = self._resampler(w, rng=self.rng)
+        self.particles = self.particles[idx]
+        self.errors = self.errors[idx]
+        self.feasible = self.feasible[idx]
+        self.step_sigma = self.step_sigma[idx]
+        if self._kin is not None:
+            self._kin = (self._kin[0][idx], self._kin[1][idx])
+        self.weights = np.full(n, 1.0 / n)
+        self.last_indexes = idx
+        return True
+
+    # -- stage 5 --------------------------------------------------------------
+    def mutate(self) -> int:
+        """Stage 5 (mutation): replace zero-weight particles.
+
+        Each particle of weight zero (infeasible, or negligibly light) is
+        replaced by a clone of a heavy particle -- the heaviest first, in turn
+        -- perturbed by Gaussian noise of width ``sigma`` radians. The clones
+        are checked at the next :meth:`update`, as section 4.1 says. When
+        every particle is infeasible the whole cloud is regenerated: around
+        the best feasible pose seen, or, if there is none, half around the
+        start with a width that doubles at each failure and half uniformly
+        over the joint ranges.
+
+        When the best error has not improved by 1 % for ``patience``
+        iterations (the cloud is stuck, typically against an obstacle), the
+        lighter half of the cloud is re-spread: half of it around the best
+        pose with a width that grows fourfold at each re-spread, half
+        uniformly over the joint ranges, so the guided steps can descend from
+        new starting points.
+
+        Returns
+        -------
+        int
+            How many particles were replaced.
+        """
+        replaced = self._replace_zero_weights()
+        if self.patience is not None and self._stall >= self.patience and replaced < self.n_particles:
+            replaced += self._respread()
+        return replaced
+
+    def _replace_zero_weights(self) -> int:
+        zero = self.weights <= 0
+        if not zero.any():
+            return 0
+        k = int(zero.sum())
+        n, m = self.particles.shape
+        noise = self.rng.standard_normal((k, m))
+        if k == n:
+            self._failures += 1
+            if self._best is not None:
+                cloud = self._best + self.sigma * noise
+                cloud[0] = self._best
+            else:
+                width = min(self.sigma * 2.0**self._failures, np.pi)
+                cloud = self.initial + width * noise
+                half = n // 2
+                cloud[half:] = self.chain.sample(n - half, rng=self.rng)
+            self.particles = self._project(cloud)
+            self.weights = np.full(n, 1.0 / n)
+            self.errors = np.full(n, np.nan)
+            self.feasible = np.ones(n, dtype=bool)
+            self._kin = None
+            return n
+        self._failures = 0
+        heavy = np.argsort(-self.weights, kind="stable")[: n - k]
+        parents = heavy[np.arange(k) % heavy.size]
+        theta = self.particles.copy()
+        theta[zero] = self._project(self.particles[parents] + self.sigma * noise)
+        self.particles = theta
+        w = self.weights.copy()
+        w[zero] = w[parents]
+        self.weights = w / w.sum()
+        self.errors = self.errors.copy()
+        self.errors[zero] = np.nan
+        self.feasible = self.feasible.copy()
+        self.feasible[zero] = False  # not yet verified
+        self._kin = None
+        return k
+
+    def _respread(self) -> int:
+        """Replace the lighter half of the cloud: wide clones of the best, and fresh poses."""
+        n, m = self.particles.shape
+        idx = np.argsort(self.weights, kind="stable")[: n // 2]
+        if idx.size == 0:
+            return 0
+        self._respreads += 1
+        width = min(self.sigma * 4.0**self._respreads, np.pi)
+        centre = self._best if self._best is not None else self.initial
+        half = idx.size // 2
+        fresh = np.empty((idx.size, m))
+        fresh[:half] = centre + width * self.rng.standard_normal((half, m))
+        fresh[half:] = self.chain.sample(idx.size - half, rng=self.rng)
+        theta = self.particles.copy()
+        theta[idx] = self._project(fresh)
+        self.particles = theta
+        w = self.weights.copy()
+        w[idx] = 1.0 / n
+        self.weights = w / w.sum()
+        self.errors = self.errors.copy()
+        self.errors[idx] = np.nan
+        self.feasible = self.feasible.copy()
+        self.feasible[idx] = False  # not yet verified
+        self._kin = None
+        self._stall = 0
+        return int(idx.size)
+
+    # -- estimate ---------------------------------------------------------------
+    def estimate(self) -> tuple[FloatArray, float]:
+        """The best feasible particle seen since :meth:`initialise`.
+
+        Returns
+        -------
+        theta : (n,) ndarray
+            Joint angles (radians, wrapped), checked free and within the
+            limits; NaN when no feasible particle has been seen.
+        error : float
+            Its end-effector distance to the target (scene units); ``inf`` when
+            there is none.
+        """
+        if self._best is None:
+            return np.full(self.chain.n_links, np.nan), float("inf")
+        return _wrap_exact(self._best), self._best_error
+
+    # -- the loop -----------------------------------------------------------------
+    def solve(
+        self,
+        target: ArrayLike,
+        initial: ArrayLike | None = None,
+        tolerance: float = 1e-3,
+        max_iterations: int = 50,
+        rng: RNGLike = None,
+        history: bool = False,
+    ) -> IKResult:
+        """Run the filter until the end-effector is within ``tolerance`` of ``target``.
+
+        Parameters
+        ----------
+        target : (2,) array_like
+            Target of the end-effector, scene units.
+        initial : (n,) array_like, optional
+            Start configuration (radians); default all zeros, a singular pose
+            the filter handles.
+        tolerance : float
+            Success when the end-effector is within this Euclidean distance of
+            the target, scene units (> 0). The paper uses 1e-1 to 1e-6.
+            Default 1e-3.
+        max_iterations : int
+            Predict/update cycles at most (>= 0); the paper uses 5 per
+            intermediate target and 50 for the final one. Default 50.
+        rng : int, numpy.random.Generator or None
+            Source of randomness; the same seed gives the same result, and
+            numpy's global random state is left as it was.
+        history : bool
+            Keep an :class:`~pfik.ik.result.IterationRecord` per iteration.
+
+        Returns
+        -------
+        IKResult
+            Never raises for an unreachable target: ``success`` is False and
+            ``reason`` says why (see :data:`pfik.ik.result.REASONS`).
+
+        Examples
+        --------
+        >>> import pfik
+        >>> pf = ParticleFilterIK(pfik.Chain([1.0, 0.8, 0.6]))
+        >>> pf.solve((5.0, 0.0), rng=0).reason
+        'beyond_reach'
+        """
+        t0 = time.perf_counter()
+        tgt = _check_target(target)
+        tolerance = float(tolerance)
+        if not (np.isfinite(tolerance) and tolerance > 0):
+            raise ValueError(f"tolerance: expected a distance > 0 in scene units, got {tolerance!r}")
+        if isinstance(max_iterations, bool) or not isinstance(
+            max_iterations, (int, np.integer)
+        ) or max_iterations < 0:
+            raise ValueError(f"max_iterations: expected an integer >= 0, got {max_iterations!r}")
+        theta0 = (
+            np.zeros(self.chain.n_links)
+            if initial is None
+            else as_finite_array(initial, "initial", (self.chain.n_links,))
+        )
+        gen = as_generator(rng)
+        self.tolerance = tolerance
+        records: list[IterationRecord] | None = [] if history else None
+        iterations = 0
+        with contextlib.ExitStack() as stack:
+            if self._resampler._session is None:
+                stack.enter_context(self._resampler.session(gen))
+            else:  # a batch shares one session; this solve seeds it afresh
+                self._resampler.reseed(gen)
+            # (the session saves numpy's global state only if filterpy is called)
+            self._set_target(tgt)
+            self._initialise(theta0, gen)
+            self._consider_initial()
+            if records is not None:
+                records.append(self._record(0))
+            while self._best_error > tolerance and iterations < max_iterations:
+                iterations += 1
+                self._predict()
+                self._update()
+                # Record the weighted cloud, before selection changes it.
+                rec = self._record(iterations) if records is not None else None
+                resampled = self.resample()
+                mutated = self.mutate()
+                if rec is not None and records is not None:
+                    records.append(
+                        replace(rec, resampled=resampled, indexes=self.last_indexes,
+                                mutated=mutated)
+                    )
+        best, err = self.estimate()
+        success = err <= tolerance
+        self._last_free = best.copy() if self._best is not None else None
+        if self._best is not None:
+            ee_c = self._forward(best[None])[0][0]
+            ee = np.array([ee_c.real, ee_c.imag])
+        else:
+            ee = np.full(2, np.nan)
+        return IKResult(
+            configuration=best,
+            end_effector=ee,
+            error=err,
+            iterations=iterations,
+            success=bool(success),
+            reason=None if success else self._reason(tgt),
+            elapsed=time.perf_counter() - t0,
+            target=tgt,
+            history=records,
+        )
+
+    @contextlib.contextmanager
+    def session(self) -> Iterator[ParticleFilterIK]:
+        """Block in which many solves share one save/restore of numpy's global state.
+
+        filterpy's resampling draws from numpy's global random state, which
+        every solve saves, seeds from its own ``rng`` and restores -- about 70
+        microseconds. Inside this block it is saved once and restored at the
+        end; each solve still seeds it from its own ``rng``, so results are
+        exactly those of separate calls. :func:`pfik.ik.solve_ik` uses it for
+        batches.
+
+        Examples
+        --------
+        >>> import pfik
+        >>> pf = ParticleFilterIK(pfik.Chain([1.0, 0.8, 0.6]))
+        >>> with pf.session():
+        ...     results = [pf.solve(t, rng=0) for t in [(1.0, 1.0), (0.5, 1.5)]]
+        >>> [r.success for r in results]
+        [True, True]
+        """
+        with self._resampler.session(None):
+            yield self
+
+    def solve_many(
+        self,
+        targets: ArrayLike,
+        initial: ArrayLike | None = None,
+        tolerance: float = 1e-3,
+        max_iterations: int = 50,
+        rng: RNGLike = None,
+        history: bool = False,
+    ) -> list[IKResult]:
+        """:meth:`solve` for each row of ``targets`` ``(M, 2)``.
+
+        Each target gets its own random stream, derived from the seed *and*
+        the target's coordinates (:func:`target_stream`), so the targets of a
+        batch are independent, and ``solve_many(T, rng=s)[i]`` is exactly
+        ``solve_many(T[i:i+1], rng=s)[0]`` whatever else is in the batch. A
+        Generator (or None) first yields one int seed.
+        """
+        pts = as_finite_array(targets, "targets", (-1, 2))
+        seed = _shared_seed(rng)
+        with self.session():
+            return [
+                self.solve(t, initial, tolerance, max_iterations, rng=target_stream(seed, t),
+                           history=history)
+                for t in pts
+            ]
+
+    def _record(self, iteration: int) -> IterationRecord:
+        best, err = self.estimate()
+        errors, feasible = self.errors, self.feasible
+        if iteration == 0:
+            # The initial cloud has equal weights and was not scored; show
+            # its errors and feasibility all the same.
+            ee, r = self._kinematics()
+            errors = np.abs(ee - self._target_c)
+            ok = self._fac(self.particles, ee, r)
+            feasible = np.ones(errors.shape, dtype=bool) if ok is None else ok
+        return IterationRecord(
+            iteration=iteration,
+            particles=self.particles.copy(),
+            weights=self.weights.copy(),
+            errors=errors.copy(),
+            feasible=feasible.copy(),
+            guided=self.guided_mask.copy(),
+            sigma=self.step_sigma.copy(),
+            ess=effective_sample_size(self.weights),
+            resampled=False,
+            indexes=None,
+            mutated=0,
+            best=best,
+            best_error=err,
+        )
+
+    def _reason(self, target: FloatArray) -> str:
+        if self._best is None:
+            return "no_feasible_pose"
+        r = float(np.hypot(*(target - self._base)))
+        tol = self.tolerance
+        if r > self._reach + tol or r < self.chain.inner_reach - tol:
+            return "beyond_reach"
+        bounds = self.bounds if self.bounds is not None else _bounds_of(self.checker)
+        if bounds is not None and not (
+            bounds[0] <= target[0] <= bounds[2] and bounds[1] <= target[1] <= bounds[3]
+        ):
+            return "target_outside_bounds"
+        if self.obstacles:
+            p = Point(target)
+            if any(Polygon(poly).intersects(p) for poly in self.obstacles):
+                return "target_in_obstacle"
+        return "max_iterations"
+
+
+
+def _bounds_of(checker: object) -> FloatArray | None:
+    """The environment B a checker was built with, when it tells."""
+    b = getattr(checker, "bounds", None)
+    if b is None:
+        return None
+    try:
+        arr = np.asarray(b, dtype=float).reshape(4)
+    except (TypeError, ValueError):
+        return None
+    return arr if np.all(np.isfinite(arr)) else None
+
+
+def _wrap_exact(theta: FloatArray) -> FloatArray:
+    """Wrap to [-pi, pi), leaving angles already in range bit for bit as they are.
+
+    The planner hands poses back in as the next start, and compares them.
+    """
+    inside = (theta >= -np.pi) & (theta < np.pi)
+    return np.where(inside, theta, wrap_angles(theta))
+
+
+def target_stream(seed: int, target: ArrayLike) -> np.random.Generator:
+    """The random stream of one target in a batch: seeded by ``seed`` and the target.
+
+    Examples
+    --------
+    >>> a = target_stream(7, (1.0, 2.0)).random()
+    >>> a == target_stream(7, (1.0, 2.0)).random(), a == target_stream(7, (1.0, 2.5)).random()
+    (True, False)
+    """
+    words = np.frombuffer(np.asarray(target, dtype=np.float64).tobytes(), dtype=np.uint32)
+    return np.random.default_rng([int(seed), *words.tolist()])
+
+
+def _shared_seed(rng: RNGLike) -> int:
+    """One int seed that every target of a batch uses."""
+    if isinstance(rng, np.random.Generator) or rng is None:
+        return int(as_generator(rng).integers(2**63))
+    as_generator(rng)  # validates the seed
+    return int(rng)
+

@@ -1,0 +1,144 @@
+"""What an inverse-kinematics solve returns.
+
+:class:`IKResult` is deliberately small, in the spirit of robotics-toolbox's
+``IKSolution``: the configuration found, where it puts the end-effector, how
+far that is from the target, and -- when the target was not reached -- a
+reason. :class:`IterationRecord` is one entry of the optional history, kept
+for teaching: it lets a notebook replay the particle cloud iteration by
+iteration.
+
+Units: lengths and distances in scene units, angles in radians, times in
+seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["REASONS", "IKResult", "IterationRecord"]
+
+FloatArray = NDArray[np.float64]
+
+#: Why a solve can end without reaching the target.
+REASONS = {
+    "beyond_reach": "the target is farther from the base than the arm reaches, or closer "
+    "than it can fold back",
+    "target_outside_bounds": "the target lies outside the environment B",
+    "target_in_obstacle": "the target lies inside (or on) an obstacle, where no link may be",
+    "no_feasible_pose": "no particle was ever free of collision and within the joint limits",
+    "max_iterations": "the iteration limit came before the tolerance (the target may be "
+    "blocked by obstacles, or need more iterations)",
+}
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    """The particle cloud after one iteration of the filter (for teaching).
+
+    Attributes
+    ----------
+    iteration : int
+        1 for the first predict/update cycle; 0 is the initial cloud.
+    particles : (N, n) ndarray
+        Joint angles (radians) of every particle after the update stage, that
+        is the cloud the weights refer to.
+    weights : (N,) ndarray
+        Normalised weights after the update stage (zero for infeasible
+        particles).
+    errors : (N,) ndarray
+        Distance of each particle's end-effector from the target, scene units.
+    feasible : (N,) ndarray of bool
+        The feasibility factor ``fac()`` of section 4.1 for each particle.
+    guided : (N,) ndarray of bool
+        Which particles took a damped-least-squares step in the predict stage
+        (the others took a Gaussian random-walk step).
+    sigma : (N,) ndarray
+        Width (radians) of the random-walk step each particle used.
+    ess : float
+        Effective sample size ``1 / sum(w**2)`` of the weights.
+    resampled : bool
+        Whether the resample stage ran (the ESS fell below the threshold).
+    indexes : (N,) ndarray of int or None
+        The indexes filterpy's resampling chose, when it ran.
+    mutated : int
+        How many zero-weight particles the mutate stage replaced.
+    best : (n,) ndarray
+        The estimate so far (best feasible particle seen).
+    best_error : float
+        Its end-effector error, scene units.
+    """
+
+    iteration: int
+    particles: FloatArray
+    weights: FloatArray
+    errors: FloatArray
+    feasible: NDArray[np.bool_]
+    guided: NDArray[np.bool_]
+    sigma: FloatArray
+    ess: float
+    resampled: bool
+    indexes: NDArray[np.intp] | None
+    mutated: int
+    best: FloatArray
+    best_error: float
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """The outcome of one inverse-kinematics solve.
+
+    Attributes
+    ----------
+    configuration : (n,) ndarray
+        Joint angles in radians (relative convention of :mod:`pfik.chain`,
+        wrapped to ``[-pi, pi)``). Always a pose that was checked to be free of
+        collision and within the joint limits -- also when ``success`` is
+        False, in which case it is the closest such pose found. Only when no
+        feasible pose was found at all (``reason == "no_feasible_pose"``) is it
+        filled with NaN.
+    end_effector : (2,) ndarray
+        Where ``configuration`` puts the end-effector, scene units.
+    error : float
+        Euclidean distance from ``end_effector`` to the target, scene units
+        (``inf`` when no feasible pose was found).
+    iterations : int
+        Predict/update cycles used.
+    success : bool
+        ``error <= tolerance``.
+    reason : str or None
+        ``None`` on success, otherwise a key of :data:`REASONS`.
+    elapsed : float
+        Wall-clock time of the solve, seconds.
+    target : (2,) ndarray
+        The target asked for, scene units.
+    history : list of IterationRecord or None
+        The per-iteration particle clouds, when the solve was asked to keep them.
+
+    Examples
+    --------
+    >>> import pfik
+    >>> res = pfik.solve_ik([1.0, 0.8, 0.6], (1.2, 0.9), rng=0)
+    >>> res.success, res.reason, bool(res.error <= 1e-3)
+    (True, None, True)
+    """
+
+    configuration: FloatArray
+    end_effector: FloatArray
+    error: float
+    iterations: int
+    success: bool
+    reason: str | None
+    elapsed: float
+    target: FloatArray
+    history: list[IterationRecord] | None = field(default=None, repr=False)
+
+    def __repr__(self) -> str:
+        cfg = np.array2string(np.asarray(self.configuration), precision=4, separator=", ")
+        status = "success" if self.success else f"failed: {self.reason}"
+        return (
+            f"IKResult({status}, configuration={cfg}, error={self.error:.3g}, "
+            f"iterations={self.iterations}, elapsed={self.elapsed * 1e3:.3g} ms)"
+        )

@@ -1,0 +1,195 @@
+"""One call for an inverse-kinematics query: :func:`solve_ik`."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, overload
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from pfik._random import RNGLike
+from pfik.chain import Chain
+from pfik.ik.particle_filter import ParticleFilterIK
+from pfik.ik.result import IKResult
+from pfik.scene import Scene
+
+__all__ = ["solve_ik"]
+
+
+def _as_chain(chain_or_lengths: Chain | Scene | ArrayLike) -> Chain:
+    if isinstance(chain_or_lengths, Chain):
+        return chain_or_lengths
+    if isinstance(chain_or_lengths, Scene):
+        return chain_or_lengths.chain
+    try:
+        return Chain(chain_or_lengths)
+    except ValueError as err:
+        raise ValueError(
+            f"chain_or_lengths: expected a pfik.Chain, a pfik.Scene or link lengths; {err}"
+        ) from None
+
+
+def _as_targets(target: ArrayLike) -> tuple[NDArray[np.float64], bool]:
+    try:
+        arr = np.array(target, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"target: expected a point (x, y) or points of shape (M, 2), scene units; "
+            f"got {target!r}"
+        ) from None
+    if arr.shape == (2,):
+        single = True
+        arr = arr[None, :]
+    elif arr.ndim == 2 and arr.shape[1] == 2:
+        single = False
+    else:
+        raise ValueError(
+            f"target: expected shape (2,) or (M, 2) in scene units, got shape {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.isfinite(arr).all(axis=1))[0])
+        raise ValueError(
+            f"target: expected finite coordinates, got {arr[bad].tolist()!r}"
+            + ("" if single else f" at row {bad}")
+        )
+    return arr, single
+
+
+@overload
+def solve_ik(
+    chain_or_lengths: Chain | Scene | ArrayLike,
+    target: tuple[float, float],
+    obstacles: Sequence[ArrayLike] | Scene | Any | None = ...,
+    initial: ArrayLike | None = ...,
+    tolerance: float = ...,
+    rng: RNGLike = ...,
+    **filter_kwargs: Any,
+) -> IKResult: ...
+
+
+@overload
+def solve_ik(
+    chain_or_lengths: Chain | Scene | ArrayLike,
+    target: ArrayLike,
+    obstacles: Sequence[ArrayLike] | Scene | Any | None = ...,
+    initial: ArrayLike | None = ...,
+    tolerance: float = ...,
+    rng: RNGLike = ...,
+    **filter_kwargs: Any,
+) -> IKResult | list[IKResult]: ...
+
+
+def solve_ik(
+    chain_or_lengths: Chain | Scene | ArrayLike,
+    target: ArrayLike,
+    obstacles: Sequence[ArrayLike] | Scene | Any | None = None,
+    initial: ArrayLike | None = None,
+    tolerance: float = 1e-3,
+    rng: RNGLike = None,
+    *,
+    bounds: ArrayLike | None = None,
+    max_iterations: int = 50,
+    history: bool = False,
+    **filter_kwargs: Any,
+) -> IKResult | list[IKResult]:
+    """Joint angles that put the end-effector on ``target``, avoiding obstacles.
+
+    A thin layer over :class:`~pfik.ik.particle_filter.ParticleFilterIK`:
+    builds the chain, the collision checker and the filter, then solves.
+
+    Parameters
+    ----------
+    chain_or_lengths : Chain, Scene or sequence of float
+        The arm, or just its link lengths (scene units; base at the origin,
+        no limits). A :class:`~pfik.scene.Scene` supplies its chain, its
+        obstacles, its bounds ``B`` and its initial configuration.
+    target : (2,) or (M, 2) array_like
+        One target, or ``M`` targets, of the end-effector in scene units.
+    obstacles : sequence of (k, 2) array_like, Scene or collision checker, optional
+        Obstacle polygons (scene units); or a scene whose obstacles and bounds
+        to use; or a ready checker (anything with ``in_collision``). Default:
+        free space.
+    initial : (n,) array_like, optional
+        Start configuration in radians; default the scene's ``R_0`` or all
+        zeros (a singular pose, which the filter handles).
+    tolerance : float
+        Success when the end-effector is within this distance of the target,
+        scene units. Default 1e-3.
+    rng : int, numpy.random.Generator or None
+        Seed. Each target's random stream is derived from the seed and the
+        target itself (:func:`pfik.ik.particle_filter.target_stream`), so the
+        targets of a batch are independent and a batch gives exactly the
+        results of single calls with the same int seed. A Generator (or
+        None) first yields one int seed. numpy's global random state is left
+        unchanged.
+    bounds : (4,) array_like, optional
+        Environment ``B`` (``xmin, ymin, xmax, ymax``) the links must stay in.
+    max_iterations : int
+        Iteration limit per target. Default 50.
+    history : bool
+        Keep the per-iteration particle clouds in each result.
+    **filter_kwargs
+        Passed to :class:`~pfik.ik.particle_filter.ParticleFilterIK`
+        (``n_particles``, ``sigma``, ``resampling``, ``ess_threshold``,
+        ``guided``, ``adaptive``, ``start_scale``, ``self_collision``).
+
+    Returns
+    -------
+    IKResult or list of IKResult
+        One result for a ``(2,)`` target, a list of ``M`` for ``(M, 2)``.
+        An unreachable target gives ``success=False`` and a ``reason``, never
+        an exception, and never a pose in collision.
+
+    Raises
+    ------
+    ValueError
+        For a malformed target, chain, initial configuration or option; the
+        message names the argument.
+
+    Examples
+    --------
+    >>> import pfik
+    >>> res = pfik.solve_ik([1.0, 0.8, 0.6], (1.2, 0.9), rng=0)
+    >>> res.success
+    True
+    >>> box = [(1.2, 0.5), (1.9, 0.5), (1.9, 1.1), (1.2, 1.1)]
+    >>> many = pfik.solve_ik([1.0, 0.8, 0.6], [(0.5, 1.5), (1.5, 0.8), (4.0, 0.0)],
+    ...                      obstacles=[box], rng=0)
+    >>> [r.reason for r in many]
+    [None, 'target_in_obstacle', 'beyond_reach']
+    """
+    chain = _as_chain(chain_or_lengths)
+    targets, single = _as_targets(target)
+    scene = chain_or_lengths if isinstance(chain_or_lengths, Scene) else None
+    checker = None
+    polys = None
+    if isinstance(obstacles, Scene):
+        scene = obstacles
+    elif obstacles is not None and callable(getattr(obstacles, "in_collision", None)):
+        checker = obstacles
+    elif obstacles is not None:
+        if isinstance(obstacles, (str, bytes)) or not isinstance(obstacles, Sequence | np.ndarray):
+            raise ValueError(
+                "obstacles: expected a sequence of polygons of shape (k, 2), a pfik.Scene "
+                f"or a collision checker, got {type(obstacles).__name__}"
+            )
+        polys = list(obstacles)
+    if scene is not None:
+        polys = list(scene.obstacles) if polys is None else polys
+        if bounds is None:
+            bounds = scene.bounds
+        if initial is None and scene.chain == chain:
+            initial = scene.initial
+    pf = ParticleFilterIK(
+        chain, checker=checker, bounds=bounds, obstacles=polys, **filter_kwargs
+    )
+    results = pf.solve_many(
+        targets,
+        initial=initial,
+        tolerance=tolerance,
+        max_iterations=max_iterations,
+        rng=rng,
+        history=history,
+    )
+    return results[0] if single else results
