@@ -8,7 +8,7 @@ OUT    ?= out
 .PHONY: demo test lint docs bench notebooks clean help
 
 help:
-	@echo "make demo   - set up .venv and run pfik on the default example (writes $(OUT)/)"
+	@echo "make demo   - set up .venv and plan the default example (writes $(OUT)/corridor_plan.{png,gif,json})"
 	@echo "make test   - set up .venv with test tools and run every check (ruff, tests, notebooks, docs)"
 	@echo "make docs   - build the HTML docs (docs/_build/html), warnings are errors"
 	@echo "make bench  - run the benchmarks against the peer libraries (benchmarks/results/)"
@@ -31,9 +31,11 @@ $(VENV)/.bench-installed: pyproject.toml $(VENV)/.test-installed
 	  { echo "some peers failed to install; the benchmarks skip them"; $(PY) -m pip install --quiet -e '.[test]' ikpy pandas || true; }
 	touch $@
 
+# The main job: plan the default example and write the figure, the animation and the plan file.
 demo: $(VENV)/.demo-installed
 	@mkdir -p $(OUT)
-	MPLBACKEND=Agg $(BIN)/pfik scene show corridor --out $(OUT)/corridor.png
+	MPLBACKEND=Agg $(BIN)/pfik plan corridor --rng 0 --out $(OUT)/corridor_plan.png \
+	  --gif $(OUT)/corridor_plan.gif --json $(OUT)/corridor_plan.json
 
 lint: $(VENV)/.test-installed
 	$(BIN)/ruff check pfik tests benchmarks docs notebooks

@@ -1,7 +1,9 @@
 """The ``pfik`` command.
 
 ``pfik --version``; ``pfik scene list``; ``pfik scene validate FILE``;
-``pfik scene show FILE|NAME --out scene.png``. Later commands (``ik``, ``plan``,
+``pfik scene show FILE|NAME --out scene.png``;
+``pfik plan FILE|NAME [--particles --sigma --iterations --tolerance --spacing
+--epsilon --rng] [--out plan.png] [--gif plan.gif] [--json plan.json]``. Later commands (``ik``, ``plan``,
 ``sweep``, ``gui``) register themselves the same way: a function that adds a
 sub-parser and sets ``func``.
 
@@ -94,8 +96,221 @@ def _add_scene(sub: argparse._SubParsersAction) -> None:
     p_show.set_defaults(func=_scene_show)
 
 
+# -- pfik plan -----------------------------------------------------------------
+def _plan(args: argparse.Namespace) -> int:
+    from pfik.io import load_scene
+
+    outputs = [(args.out, "--out"), (args.gif, "--gif"), (args.json, "--json")]
+    for path, flag in outputs:
+        if path is not None:
+            _check_writable(Path(path), flag)
+    scene = load_scene(args.scene)
+    from pfik.planner import plan
+
+    result = plan(
+        scene,
+        particles=args.particles,
+        sigma=args.sigma,
+        iterations=args.iterations,
+        tolerance=args.tolerance,
+        spacing=args.spacing,
+        epsilon=args.epsilon,
+        final_iterations=args.final_iterations,
+        max_trajectories=args.trajectories,
+        attempts=args.attempts,
+        try_all=args.try_all,
+        rng=args.rng,
+    )
+    print(result.summary())
+    written = []
+    if args.json is not None:
+        from pfik.plan_io import save_plan
+
+        written.append(str(save_plan(result, args.json)))
+    if args.out is not None or args.gif is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from pfik.viz.plan import plan_figure, save_gif
+
+        if args.out is not None:
+            fig = plan_figure(result)
+            fig.savefig(args.out, dpi=args.dpi)
+            plt.close(fig)
+            written.append(args.out)
+        if args.gif is not None:
+            save_gif(result, args.gif)
+            written.append(args.gif)
+    if written:
+        print(f"  wrote {', '.join(written)}")
+    return 0 if result.reached else 1
+
+
+def _add_plan(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "plan",
+        help="plan a collision-free motion to the goal (exit 0 reached, 1 not reached)",
+        description="Plan a collision-free motion of the arm to the goal (section 6 of the "
+        "paper). Lengths in scene units, angles in radians.",
+    )
+    p.add_argument("scene", help="scene file (.toml or .json) or bundled name")
+    p.add_argument("--particles", type=int, default=25, help="particles of the filter (25)")
+    p.add_argument("--sigma", type=float, default=0.03, help="exploration width, radians (0.03)")
+    p.add_argument("--iterations", type=int, default=5,
+                   help="iteration limit of each intermediate stage (5)")
+    p.add_argument("--tolerance", type=float, default=1e-3,
+                   help="a stage ends within this distance of its target (1e-3)")
+    p.add_argument("--spacing", type=float, default=None,
+                   help="largest distance between intermediate targets (the arm's reach / 24)")
+    p.add_argument("--epsilon", type=float, default=1e-3,
+                   help="reached when the end-effector ends this close to G (1e-3)")
+    p.add_argument("--final-iterations", type=int, default=50,
+                   help="iteration limit of the last stage (50)")
+    p.add_argument("--trajectories", type=int, default=5,
+                   help="candidate end-effector paths to try, shortest first (5)")
+    p.add_argument("--attempts", type=int, default=6,
+                   help="rounds of attempts over the candidate paths (6)")
+    p.add_argument("--try-all", action="store_true", help="follow every candidate path")
+    p.add_argument("--rng", type=_seed, default=None, help="random seed (an integer >= 0)")
+    p.add_argument("--out", default=None, help="write the plan figure (PNG)")
+    p.add_argument("--gif", default=None, help="write the animation (GIF)")
+    p.add_argument("--json", default=None, help="write the plan file (JSON, see pfik.load_plan)")
+    p.add_argument("--dpi", type=int, default=110, help="figure resolution (110)")
+    p.set_defaults(func=_plan)
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer seed >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer seed >= 0, got {text!r}")
+    return value
+
+
+# -- pfik gui ------------------------------------------------------------------
+def _gui_backend() -> str:
+    """The interactive matplotlib backend for the explorer, or a UsageError saying why none."""
+    import os
+
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise UsageError("pfik gui: no display (DISPLAY and WAYLAND_DISPLAY are unset); "
+                         "try `pfik plan NAME --out plan.png`, or the explorer in Jupyter")
+    import matplotlib
+    from matplotlib.backends import BackendFilter, backend_registry
+
+    backend = matplotlib.get_backend()  # resolves matplotlib's automatic choice
+    if backend.lower() not in backend_registry.list_builtin(BackendFilter.INTERACTIVE):
+        raise UsageError(f"pfik gui: matplotlib backend {backend!r} cannot open a window; "
+                         "install tkinter or PyQt, or set MPLBACKEND=TkAgg")
+    return backend
+
+
+def _gui(args: argparse.Namespace) -> int:
+    from pfik.io import load_scene
+
+    scene = load_scene(args.scene)
+    if not Path(args.dir).is_dir():
+        raise UsageError(f"--dir: folder {args.dir!r} does not exist")
+    backend = _gui_backend()
+    from pfik.viz.explorer import Explorer
+
+    try:
+        explorer = Explorer(scene, particles=args.particles, sigma=args.sigma,
+                            iterations=args.iterations, tolerance=args.tolerance,
+                            spacing=args.spacing, rng=args.rng, directory=args.dir)
+    except ValueError:  # bad parameters: reported by main like any bad input
+        raise
+    except Exception as err:  # e.g. TclError: a display is set but cannot be reached
+        raise UsageError(f"pfik gui: cannot open a window with backend {backend!r}: "
+                         f"{str(err).splitlines()[0] if str(err) else type(err).__name__}") from None
+    print(f"pfik gui: exploring {scene.name or args.scene!r} (close the window to quit)")
+    explorer.show(block=True)
+    return 0
+
+
+def _add_gui(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "gui",
+        help="open the explorer: pre-processing layers, parameters, runs and edits",
+        description="Open the interactive explorer of section 7 on the desktop (needs a display "
+        "and an interactive matplotlib backend). Lengths in scene units, angles in radians.",
+    )
+    p.add_argument("scene", help="scene file (.toml or .json) or bundled name")
+    p.add_argument("--particles", type=int, default=25, help="particles of the filter (25)")
+    p.add_argument("--sigma", type=float, default=0.03, help="exploration width, radians (0.03)")
+    p.add_argument("--iterations", type=int, default=5, help="iterations per stage (5)")
+    p.add_argument("--tolerance", type=float, default=1e-3, help="stage tolerance (1e-3)")
+    p.add_argument("--spacing", type=float, default=0.1, help="target spacing (0.1)")
+    p.add_argument("--rng", type=_seed, default=0, help="random seed, an integer >= 0 (0)")
+    p.add_argument("--dir", default=".", help="folder the save buttons write to (.)")
+    p.set_defaults(func=_gui)
+
+
+# -- pfik sweep (pfik.experiments) -----------------------------------------------
+def _add_sweep(sub: argparse._SubParsersAction) -> None:
+    def positive(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+        return value
+
+    def jobs(text: str) -> int:
+        try:
+            return int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number of processes, got {text!r}") from None
+
+    def run(args: argparse.Namespace) -> int:
+        from pfik.experiments.command import CommandError, sweep_command
+
+        try:
+            return sweep_command(args)
+        except CommandError as err:
+            raise UsageError(str(err)) from None
+
+    p = sub.add_parser(
+        "sweep",
+        help="parameter sweeps of section 7 (figure 3), local or on a Dask cluster",
+        description="Plan every scene with every parameter setting, RUNS times each with recorded "
+        "seeds, and write one row per finished run to a CSV or Parquet file. Specs: "
+        "name=start:stop:step (inclusive), name=start:stop:*factor, name=v1,v2,... "
+        "Units: scene units, radians (sigma), seconds.",
+    )
+    p.add_argument("scenes", nargs="+", metavar="SCENE", help="scene files or bundled names")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUES",
+                   help="values of a planner parameter, e.g. particles=5:30:5 (repeatable)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a fixed parameter value (the baseline of --design one-at-a-time)")
+    p.add_argument("--design", choices=("grid", "one-at-a-time"), default="grid",
+                   help="every combination (grid, default) or each parameter alone")
+    p.add_argument("--paper", action="store_true",
+                   help="the study of figure 3: the paper's four ranges, one at a time")
+    p.add_argument("--runs", type=positive, default=30, help="runs per setting and scene (30)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the runs' seeds (0)")
+    p.add_argument("--jobs", type=jobs, default=1, help="local worker processes; -1: every core (1)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="run on this Dask scheduler's workers instead")
+    p.add_argument("--out", default="sweep.csv", help="results, .csv or .parquet (sweep.csv)")
+    p.add_argument("--resume", action="store_true", help="skip the runs already in --out")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    p.add_argument("--plot", default=None, metavar="FIG.png", help="draw figure 3 to this file")
+    p.add_argument("--dpi", type=int, default=120, help="figure resolution (120)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
 #: Functions that add a sub-command; later modules append theirs here.
-COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_add_scene]
+COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
+    _add_scene, _add_plan, _add_gui, _add_sweep]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,520 @@
+"""Figures and animations of a plan: figure 2 of the paper, the section 7 views, a summary.
+
+* :func:`draw_poses` -- the pose sequence of figure 2: the arm drawn along its
+  path, faded from the first pose to solid at the last, with the
+  end-effector's trace.
+* :func:`draw_preprocessing` -- the pre-processing the paper's tool shows
+  before running (section 7): the trapezoidal map, the initial graph path, the
+  optimal path and the intermediate targets, as layers on one axes;
+  :func:`preprocessing_figure` puts them on four panels.
+* :func:`draw_summary` -- the outcome in words and the distance to the goal
+  pose by pose; :func:`plan_figure` combines the three.
+* :func:`animate_plan` -- the motion as a matplotlib animation, every frame
+  on the straight joint-space motion between two poses (so what is drawn is
+  exactly what was checked); :func:`save_gif` writes it with matplotlib's
+  Pillow writer and :func:`plan_html` gives HTML for notebooks.
+
+Every ``draw_*`` function takes a matplotlib ``Axes`` and returns the artists
+it added. Lengths are in scene units and angles in radians.
+"""
+
+from __future__ import annotations
+
+import itertools
+import weakref
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.artist import Artist
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from pfik.planner import FreeSpace, PlanResult, Trajectory
+from pfik.viz.freespace import draw_path, draw_roadmap, draw_targets, draw_trapezoids
+from pfik.viz.scene import COLORS, draw_arm, draw_scene
+
+__all__ = [
+    "LAYERS",
+    "animate_plan",
+    "draw_poses",
+    "draw_preprocessing",
+    "draw_summary",
+    "free_space_of",
+    "motion_frames",
+    "plan_figure",
+    "plan_html",
+    "pose_indices",
+    "preprocessing_figure",
+    "save_gif",
+    "summary_lines",
+]
+
+#: Pre-processing layers of section 7, in drawing order.
+LAYERS = ("map", "roadmap", "graph_path", "optimal", "targets")
+
+_TRACE = "#6a4c93"
+
+
+def _check_result(result: Any) -> PlanResult:
+    if not isinstance(result, PlanResult):
+        raise TypeError(f"result: expected a pfik.PlanResult, got {type(result).__name__}")
+    return result
+
+
+def _trajectory(result: PlanResult, trajectory: int | None) -> Trajectory | None:
+    """The tried trajectory to show: by position in ``result.trajectories``, default the best."""
+    if trajectory is None:
+        return None if result.best is None else result.trajectories[result.best]
+    if not 0 <= trajectory < len(result.trajectories):
+        raise ValueError(
+            f"trajectory: expected a position in 0..{len(result.trajectories) - 1} of the "
+            f"tried trajectories, got {trajectory!r}"
+        )
+    return result.trajectories[trajectory]
+
+
+def free_space_of(result: PlanResult) -> FreeSpace:
+    """The trapezoidal map and roadmap of a plan, rebuilt when the result has none.
+
+    A result loaded from a file does not carry them; they are rebuilt from the
+    scene (the decomposition does not depend on the insertion order, so this
+    gives the same trapezoids).
+    """
+    if result.free_space is not None:
+        return result.free_space
+    from pfik.freespace import Roadmap, TrapezoidalMap
+
+    scene = result.scene
+    tmap = TrapezoidalMap(scene.bounds, scene.obstacles, rng=result.seed or 0)
+    return FreeSpace(tmap=tmap, roadmap=Roadmap(tmap),
+                     start=scene.chain.end_effector(scene.initial), goal=scene.goal.center.copy())
+
+
+# -- figure 2 --------------------------------------------------------------------
+def pose_indices(n_poses: int, max_poses: int) -> np.ndarray:
+    """Up to ``max_poses`` evenly spread pose indices, always with the first and last."""
+    if n_poses <= max_poses:
+        return np.arange(n_poses)
+    return np.unique(np.round(np.linspace(0, n_poses - 1, max_poses)).astype(int))
+
+
+def draw_poses(
+    ax: Axes,
+    result: PlanResult,
+    max_poses: int = 20,
+    trajectory: int | None = None,
+    scene: bool = True,
+    trace: bool = True,
+    color: str | None = None,
+) -> list[Artist]:
+    """Draw the pose sequence of a plan, faded to solid (figure 2 of the paper).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    result : PlanResult
+        The plan.
+    max_poses : int
+        Draw at most this many poses, evenly spread (first and last always).
+    trajectory : int, optional
+        Position in ``result.trajectories`` of the tried trajectory to draw;
+        default the returned one.
+    scene : bool
+        Draw the scene (``B``, obstacles, goal) underneath.
+    trace : bool
+        Draw the end-effector's path through the poses.
+    color : str, optional
+        Colour of the arm; default pfik's arm colour.
+
+    Returns
+    -------
+    list of Artist
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, pfik
+    >>> result = pfik.plan(pfik.load_scene("far_goal"), rng=0)
+    >>> fig, ax = plt.subplots()
+    >>> artists = draw_poses(ax, result)
+    >>> plt.close(fig)
+    """
+    result = _check_result(result)
+    traj = _trajectory(result, trajectory)
+    q = result.configurations if trajectory is None or traj is None else traj.configurations
+    chain = result.scene.chain
+    artists: list[Artist] = []
+    if scene:
+        artists += draw_scene(ax, result.scene, arm=False, title="")
+    idx = pose_indices(len(q), max_poses)
+    # Early poses faint and thin, the last one solid: the motion reads left to right.
+    fade = np.linspace(0.15, 1.0, len(idx)) if len(idx) > 1 else np.ones(1)
+    for k, (i, alpha) in enumerate(zip(idx, fade, strict=True)):
+        last = k == len(idx) - 1
+        artists += draw_arm(ax, chain, q[i], color=color, alpha=float(alpha),
+                            linewidth=3.0 if last else 1.6, joints=last or k == 0,
+                            zorder=5 + k * 0.01)
+    if trace and len(q) > 1:
+        ee = _dense_end_effector(chain, q)
+        (line,) = ax.plot(ee[:, 0], ee[:, 1], "-", color=_TRACE, lw=1.2, alpha=0.9, zorder=4.5,
+                          label="end-effector path")
+        artists.append(line)
+    artists.append(ax.scatter(*chain.base, marker="s", s=50, color=COLORS["base"], zorder=7))
+    stuck = result.stuck if trajectory is None else (traj.stuck if traj is not None else None)
+    if stuck is not None:
+        artists.append(ax.scatter(*stuck.target, marker="x", s=60, color=COLORS["path"], lw=2,
+                                  zorder=8, label="stuck here"))
+        artists.append(ax.annotate("stuck", stuck.target, xytext=(6, 6),
+                                   textcoords="offset points", fontsize=8, color=COLORS["path"]))
+    status = "reached" if result.reached else f"not reached: {result.reason}"
+    ax.set_title(f"{result.scene.name or 'plan'}: {len(q)} poses, {status}", fontsize=10)
+    return artists
+
+
+def _dense_end_effector(chain: Any, q: np.ndarray, step: float = 0.01) -> np.ndarray:
+    """End-effector positions along the joint-space motions, ``step`` radians apart at most."""
+    pts = [chain.end_effector(q[:1])]
+    for a, b in itertools.pairwise(q):
+        k = max(1, int(np.ceil(np.max(np.abs(b - a)) / step)))
+        s = np.linspace(0.0, 1.0, k + 1)[1:, None]
+        pts.append(chain.end_effector(a + s * (b - a)))
+    return np.vstack(pts)
+
+
+# -- section 7: pre-processing -------------------------------------------------------
+def draw_preprocessing(
+    ax: Axes,
+    result: PlanResult,
+    layers: Sequence[str] = LAYERS,
+    trajectory: int | None = None,
+    scene: bool = True,
+) -> list[Artist]:
+    """Draw the pre-processing of section 7 as layers: map, roadmap, paths, targets.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    result : PlanResult
+        The plan (a loaded plan works too: the map is rebuilt from its scene).
+    layers : sequence of str
+        Any of :data:`LAYERS`: ``"map"`` (the trapezoids of ``Trap(S)``),
+        ``"roadmap"`` (the graph ``Traj(T)``), ``"graph_path"`` (the initial
+        path through the graph), ``"optimal"`` (``Opt(t, T)``) and
+        ``"targets"`` (the intermediate targets of the partition).
+    trajectory : int, optional
+        Which tried trajectory's paths to draw (position in
+        ``result.trajectories``); default the returned one.
+    scene : bool
+        Draw the scene underneath (with the arm at ``R_0``).
+
+    Returns
+    -------
+    list of Artist
+    """
+    result = _check_result(result)
+    unknown = [layer for layer in layers if layer not in LAYERS]
+    if unknown:
+        raise ValueError(f"layers: expected names from {LAYERS}, got {unknown[0]!r}")
+    artists: list[Artist] = []
+    if scene:
+        artists += draw_scene(ax, result.scene, arm=True, title="")
+    needs_map = {"map", "roadmap"} & set(layers)
+    fs = free_space_of(result) if needs_map else None
+    if "map" in layers and fs is not None:
+        artists += draw_trapezoids(ax, fs.tmap, color_by="none", alpha=0.7)
+    if "roadmap" in layers and fs is not None:
+        artists += draw_roadmap(ax, fs.roadmap, color="#8aa9c8")
+    traj = _trajectory(result, trajectory)
+    if traj is not None:
+        if "graph_path" in layers and traj.graph_path is not None:
+            artists += draw_path(ax, traj.graph_path, color=COLORS["path"], lw=1.3,
+                                 markers=False, label="graph path")
+        if "optimal" in layers and traj.optimal_path is not None:
+            artists += draw_path(ax, traj.optimal_path, color=COLORS["optimal"], lw=2.2,
+                                 markers=False, label="optimal path")
+        if "targets" in layers and len(traj.targets):
+            artists += draw_targets(ax, traj.targets, size=14)
+    return artists
+
+
+def preprocessing_figure(result: PlanResult, size: float = 3.6) -> Figure:
+    """Four panels of section 7: trapezoidal map, graph path, optimal path, targets.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, pfik
+    >>> result = pfik.plan(pfik.load_scene("far_goal"), rng=0)
+    >>> fig = preprocessing_figure(result)
+    >>> len(fig.axes)
+    4
+    >>> plt.close(fig)
+    """
+    result = _check_result(result)
+    panels = [
+        (("map",), "(a) trapezoidal map Trap(S)"),
+        (("roadmap", "graph_path"), "(b) roadmap Traj(T), initial path"),
+        (("graph_path", "optimal"), "(c) optimal path Opt(t, T)"),
+        (("optimal", "targets"), "(d) intermediate targets"),
+    ]
+    fig, axes = plt.subplots(1, 4, figsize=(4 * size, size))
+    for ax, (layers, title) in zip(axes, panels, strict=True):
+        draw_preprocessing(ax, result, layers)
+        ax.set_title(title, fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(f"{result.scene.name or 'scene'}: pre-processing", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+# -- summary --------------------------------------------------------------------------
+def summary_lines(result: PlanResult) -> list[str]:
+    """The summary panel's text, one line per item."""
+    p = result.parameters
+    t = result.timings
+    lines = [
+        "REACHED" if result.reached else f"NOT REACHED: {result.reason.replace('_', ' ')}",
+        f"final distance to G: {result.final_distance:.3g} (epsilon {p.epsilon:g})",
+        f"best distance: {result.best_distance:.3g}",
+        f"poses: {result.n_poses}; trajectories tried: {len(result.trajectories)}",
+    ]
+    if result.chosen is not None:
+        t_ = result.trajectories[result.chosen]
+        lines.append(f"chosen: path {t_.index}, attempt {t_.attempt}")
+    if result.stuck is not None:
+        s = result.stuck
+        lines.append(f"stuck from target {s.stage} at ({s.target[0]:.2f}, {s.target[1]:.2f})")
+    lines.append(f"time {t['total'] * 1e3:.0f} ms: map {t['map'] * 1e3:.1f}, "
+                 f"graph {t['graph'] * 1e3:.1f}, opt {t['optimisation'] * 1e3:.1f},")
+    lines.append(f"  IK {t['ik'] * 1e3:.0f}, motion checks {t['motion'] * 1e3:.0f}")
+    lines.append(f"particles {p.particles}, sigma {p.sigma:g}, iterations {p.iterations},")
+    lines.append(f"  tolerance {p.tolerance:g}, spacing {p.spacing:g}")
+    return lines
+
+
+def draw_summary(ax: Axes, result: PlanResult, text_ax: Axes | None = None) -> list[Artist]:
+    """The distance to ``G`` pose by pose, and the outcome in words.
+
+    Each tried trajectory is one curve (distance of the end-effector to the
+    goal region, scene units, against the pose index); the returned one is
+    drawn solid, the dashed line at ``epsilon`` marks what counts as reached.
+    The text goes on ``text_ax`` (its axis switched off) when given, else
+    above ``ax``.
+    """
+    result = _check_result(result)
+    scene = result.scene
+    artists: list[Artist] = []
+    for i, traj in enumerate(result.trajectories):
+        ee = scene.chain.end_effector(traj.configurations)
+        d = [scene.goal.distance(p) for p in ee]
+        mine = i == result.best
+        label = f"path {traj.index}, attempt {traj.attempt}" + (" (marked)" if traj.marked else "")
+        (ln,) = ax.plot(d, "-", lw=2.0 if mine else 0.8, alpha=1.0 if mine else 0.45,
+                        color=COLORS["arm"] if mine else "#888888", zorder=3 if mine else 2,
+                        label=label if mine or i < 6 else None)
+        artists.append(ln)
+    if not result.trajectories:
+        d0 = scene.goal.distance(scene.chain.end_effector(scene.initial))
+        artists.append(ax.axhline(d0, color=COLORS["arm"], lw=1.2, label="R0 (nothing to try)"))
+    artists.append(ax.axhline(result.parameters.epsilon, color=COLORS["goal"], ls="--", lw=1,
+                              label="epsilon"))
+    ax.set_xlabel("pose", fontsize=8)
+    ax.set_ylabel("distance to G", fontsize=8)
+    ax.tick_params(labelsize=7)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=6.5, loc="upper right", frameon=False)
+    text = "\n".join(summary_lines(result))
+    if text_ax is not None:
+        text_ax.set_axis_off()
+        artists.append(text_ax.text(0.0, 1.0, text, transform=text_ax.transAxes, va="top",
+                                    ha="left", fontsize=7.5, family="monospace", wrap=True))
+    else:
+        artists.append(ax.text(0.0, 1.03, text, transform=ax.transAxes, va="bottom", ha="left",
+                               fontsize=7, family="monospace"))
+    return artists
+
+
+def plan_figure(result: PlanResult, size: float = 4.2, max_poses: int = 20) -> Figure:
+    """Pre-processing, pose sequence and summary of a plan side by side.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt, pfik
+    >>> fig = plan_figure(pfik.plan(pfik.load_scene("far_goal"), rng=0))
+    >>> len(fig.axes)
+    4
+    >>> plt.close(fig)
+    """
+    result = _check_result(result)
+    fig = plt.figure(figsize=(3.2 * size, size + 0.4))
+    grid = fig.add_gridspec(1, 3, width_ratios=(1, 1, 1.1), left=0.02, right=0.985, bottom=0.11,
+                            top=0.92, wspace=0.14)
+    ax_pre = fig.add_subplot(grid[0])
+    draw_preprocessing(ax_pre, result)
+    ax_pre.set_title("pre-processing: trapezoids, graph path, optimal path, targets",
+                     fontsize=8.5)
+    if ax_pre.get_legend_handles_labels()[0]:
+        ax_pre.legend(fontsize=6.5, loc="lower left", frameon=True, framealpha=0.9)
+    ax_pose = fig.add_subplot(grid[1])
+    draw_poses(ax_pose, result, max_poses=max_poses)
+    inner = grid[2].subgridspec(2, 1, height_ratios=(1.0, 1.25), hspace=0.1)
+    ax_text = fig.add_subplot(inner[0])
+    ax_sum = fig.add_subplot(inner[1])
+    draw_summary(ax_sum, result, text_ax=ax_text)
+    for ax in (ax_pre, ax_pose):
+        ax.set_xticks([])
+        ax.set_yticks([])
+    return fig
+
+
+# -- animation ----------------------------------------------------------------------
+def motion_frames(configurations: np.ndarray, frames: int) -> np.ndarray:
+    """Configurations for ``frames`` animation frames along the motions.
+
+    Frames are spread evenly by joint motion (largest joint change), each on
+    the straight joint-space motion between consecutive poses; the first and
+    last pose are always included.
+    """
+    q = np.asarray(configurations, dtype=float)
+    if len(q) == 1:
+        return np.repeat(q, max(1, frames), axis=0)
+    steps = np.abs(np.diff(q, axis=0)).max(axis=1)
+    cum = np.concatenate(([0.0], np.cumsum(steps)))
+    if cum[-1] == 0:
+        return np.repeat(q[:1], max(1, frames), axis=0)
+    u = np.linspace(0.0, cum[-1], max(2, frames))
+    seg = np.clip(np.searchsorted(cum, u, side="right") - 1, 0, len(q) - 2)
+    frac = np.where(steps[seg] > 0, (u - cum[seg]) / np.where(steps[seg] > 0, steps[seg], 1), 1.0)
+    frac = np.clip(frac, 0.0, 1.0)[:, None]
+    return q[seg] + frac * (q[seg + 1] - q[seg])
+
+
+def animate_plan(
+    result: PlanResult,
+    frames: int = 80,
+    fps: int = 20,
+    hold: int = 10,
+    size: float = 4.5,
+    trail: bool = True,
+    dpi: int = 80,
+) -> FuncAnimation:
+    """An animation of the returned motion.
+
+    Parameters
+    ----------
+    result : PlanResult
+        The plan.
+    frames : int
+        Frames of motion (spread evenly over the joint motion), plus ``hold``.
+    fps : int
+        Frames per second (sets the animation's interval).
+    hold : int
+        Extra frames showing the last pose.
+    size : float
+        Figure size, inches.
+    trail : bool
+        Draw the end-effector's path so far and the optimal path.
+    dpi : int
+        Resolution of the frames (dots per inch).
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        Save it with :func:`save_gif`, or show it in a notebook with
+        :func:`plan_html`.
+    """
+    result = _check_result(result)
+    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+        raise ValueError(f"frames: expected an integer >= 1, got {frames!r}")
+    if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1:
+        raise ValueError(f"fps: expected an integer >= 1 (frames per second), got {fps!r}")
+    chain = result.scene.chain
+    qs = motion_frames(result.configurations, frames)
+    qs = np.vstack([qs, np.repeat(qs[-1:], max(0, hold), axis=0)])
+    ee = chain.end_effector(qs)
+    fig, ax = plt.subplots(figsize=(size, size), dpi=dpi)
+    draw_scene(ax, result.scene, arm=False, title="")
+    traj = _trajectory(result, None)
+    if trail and traj is not None and traj.optimal_path is not None:
+        ax.plot(*traj.optimal_path.T, "-", color=COLORS["optimal"], lw=1.5, alpha=0.7, zorder=3.5)
+    ax.scatter(*chain.base, marker="s", s=50, color=COLORS["base"], zorder=7)
+    (trace,) = ax.plot([], [], "-", color=_TRACE, lw=1.3, zorder=4.5)
+    joints0 = chain.joint_positions(qs[0])
+    (arm,) = ax.plot(joints0[:, 0], joints0[:, 1], "-o", color=COLORS["arm"], lw=3, ms=4,
+                     mfc=COLORS["joint"], mec=COLORS["joint"], solid_capstyle="round", zorder=6)
+    status = "reached" if result.reached else f"not reached ({result.reason})"
+    # A title of full length before the layout, so the frames' titles fit.
+    title = ax.set_title(f"{result.scene.name or 'plan'}: distance to G 0.000 - {status}",
+                         fontsize=9)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    fig.tight_layout()
+
+    def update(k: int) -> list[Artist]:
+        pts = chain.joint_positions(qs[k])
+        arm.set_data(pts[:, 0], pts[:, 1])
+        if trail:
+            trace.set_data(ee[: k + 1, 0], ee[: k + 1, 1])
+        d = result.scene.goal.distance(ee[k])
+        end = k >= len(qs) - 1 - max(0, hold)
+        title.set_text(f"{result.scene.name or 'plan'}: distance to G {d:.3f}"
+                       + (f" - {status}" if end else ""))
+        return [arm, trace, title]
+
+    update(0)
+    anim = FuncAnimation(fig, update, frames=len(qs), interval=1000 / fps, blit=False)
+    _FIGURES[anim] = fig
+    return anim
+
+
+# The figure of each animation made here, so the writers below can close it.
+_FIGURES: weakref.WeakKeyDictionary[FuncAnimation, Figure] = weakref.WeakKeyDictionary()
+
+
+def _close(anim: FuncAnimation) -> None:
+    fig = _FIGURES.pop(anim, None)
+    if fig is not None:
+        plt.close(fig)
+
+
+def save_gif(result: PlanResult, path: str | Path, fps: int = 20, dpi: int = 80,
+             **options: Any) -> Path:
+    """Write the animation of a plan as a GIF (matplotlib's Pillow writer).
+
+    ``options`` go to :func:`animate_plan` (``frames``, ``hold``, ``size``, ``trail``);
+    ``dpi`` sets the resolution of the frames.
+
+    Examples
+    --------
+    >>> import pfik, tempfile, pathlib
+    >>> result = pfik.plan(pfik.load_scene("far_goal"), rng=0)
+    >>> out = save_gif(result, pathlib.Path(tempfile.mkdtemp()) / "far.gif", frames=3, hold=0)
+    >>> out.stat().st_size > 0
+    True
+    """
+    path = Path(path)
+    anim = animate_plan(result, fps=fps, dpi=dpi, **options)
+    try:
+        anim.save(path, writer=PillowWriter(fps=fps), dpi=dpi)
+    finally:
+        _close(anim)
+    return path
+
+
+def plan_html(result: PlanResult, fps: int = 20, **options: Any) -> str:
+    """The animation as HTML with player controls, for a notebook cell.
+
+    Use ``IPython.display.HTML(plan_html(result))``. ``options`` go to
+    :func:`animate_plan`; every frame is embedded as an image, so fewer frames
+    and a lower ``dpi`` make a lighter page.
+    """
+    anim = animate_plan(result, fps=fps, **options)
+    try:
+        return str(anim.to_jshtml(fps=fps))
+    finally:
+        _close(anim)

@@ -1,0 +1,425 @@
+"""The planner of section 6: outcomes on the seven examples, free motions, parameters.
+
+Every returned trajectory is re-checked with the shapely checker of
+``tests/independent_checker.py`` (not pfik.collision): every pose, and every
+motion sampled so that no joint moves more than 0.0005 rad between checks.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from independent_checker import DENSE_STEP, IndependentChecker
+from shapely.geometry import LineString, Polygon
+
+import pfik
+from pfik import Chain, Goal, Scene, SceneError
+from pfik.collision import CollisionChecker
+from pfik.freespace import Roadmap, TrapezoidalMap
+from pfik.planner import (
+    PlanError,
+    PlanParameters,
+    PlanResult,
+    follow,
+    reach_interval,
+    within_reach,
+)
+from pfik.scene import REASONS
+
+REACHABLE = ["corridor", "gap", "cluttered"]
+UNREACHABLE = ["far_goal", "inner_hole", "walled_goal", "blocked_arm"]
+
+
+def assert_free(scene, configurations):
+    """The independent re-check: zero colliding poses and motions."""
+    found = IndependentChecker(scene).check_path(configurations, step=DENSE_STEP)
+    assert found == [], f"{len(found)} collisions, first: {found[0]}"
+
+
+def test_the_independent_checker_sees_collisions():
+    # Without this the re-checks below could pass by never finding anything.
+    wall = [(1.0, 0.5), (1.2, 0.5), (1.2, 3.0), (1.0, 3.0)]
+    scene = Scene(bounds=(-3, -3, 3, 3), obstacles=[wall], goal=Goal(center=(0.0, 2.0), radius=0.05),
+                  chain=Chain([2.0, 0.5]))
+    check = IndependentChecker(scene)
+    assert check.free([[0.0, 0.0], [np.pi / 2, 0.0]]).tolist() == [True, True]
+    assert not check.free([[0.6, 0.0]])[0]  # through the wall
+    assert not check.free([[np.arctan2(0.5, 1.0), 0.0]])[0]  # touching its corner counts
+    long = Scene(bounds=(-3, -3, 3, 3), obstacles=[], goal=Goal(center=(0.0, 2.0), radius=0.05),
+                 chain=Chain([2.0, 1.5]), initial=[np.pi / 4, 0.0])
+    assert not IndependentChecker(long).free([[0.0, 0.0]])[0]  # the last link leaves B
+    # Both ends free, the swing between them is not: found, with where.
+    found = check.check_path([[0.0, 0.0], [np.pi / 2, 0.0]])
+    assert len(found) == 1 and found[0].motion == 0
+    # The long arm first meets the wall's far lower corner (1.2, 0.5).
+    assert found[0].fraction == pytest.approx(np.arctan2(0.5, 1.2) / (np.pi / 2), abs=1e-3)
+    # A sliver 0.0015 thick that the arm sweeps over between two free ends 0.02
+    # rad apart: the endpoints alone would miss it, the 0.0005 rad samples do not.
+    sliver = [(1.5, 0.002), (2.5, 0.002), (2.5, 0.0035), (1.5, 0.0035)]
+    thin = Scene(bounds=(-3, -3, 3, 3), obstacles=[sliver], goal=Goal(center=(0.0, 2.0), radius=0.05),
+                 chain=Chain([2.0]), initial=[-0.01])
+    assert IndependentChecker(thin).check_path([[-0.01], [0.01]])
+    three = Scene(bounds=(-3, -3, 3, 3), obstacles=[], goal=Goal(center=(0.0, 2.0), radius=0.05),
+                  chain=Chain([1.0, 1.0, 1.0]))
+    assert not IndependentChecker(three).free([[0.0, 2.8, 2.8]])[0]  # links 0 and 2 cross
+
+
+# -- the seven examples ---------------------------------------------------------------
+@pytest.fixture(scope="module")
+def scenes():
+    return {name: pfik.load_scene(name) for name in REACHABLE + UNREACHABLE}
+
+
+@pytest.mark.parametrize("name", REACHABLE)
+def test_reachable_examples_reached_for_ten_seeds(name, scenes):
+    scene = scenes[name]
+    checker = CollisionChecker.from_scene(scene)
+    for seed in range(10):
+        result = pfik.plan(scene, rng=seed, checker=checker)
+        assert isinstance(result, PlanResult)
+        assert (result.reached, result.reason) == (True, "reached"), f"seed {seed}: {result}"
+        assert result.final_distance <= result.parameters.epsilon
+        assert result.stuck is None
+        chosen = result.trajectories[result.chosen]
+        assert chosen.marked and result.best == result.chosen
+        np.testing.assert_array_equal(result.configurations, chosen.configurations)
+        np.testing.assert_array_equal(result.configurations[0], scene.initial)
+        # Each stage's last pose sits on its target (within the stage tolerance,
+        # or the attempt would have been given up long before the goal).
+        assert chosen.stage_errors[-1] <= result.parameters.tolerance + scene.goal.radius
+        assert_free(scene, result.configurations)
+
+
+@pytest.mark.parametrize("name", UNREACHABLE)
+def test_unreachable_examples_give_their_reason(name, scenes):
+    scene = scenes[name]
+    for seed in range(2):
+        result = pfik.plan(scene, rng=seed)
+        assert not result.reached
+        assert result.reason == scene.expected.reason
+        assert result.final_distance > result.parameters.epsilon
+        assert result.best_distance <= result.final_distance
+        assert_free(scene, result.configurations)
+
+
+def test_beyond_reach_is_decided_without_a_map(scenes):
+    result = pfik.plan(scenes["far_goal"], rng=0)
+    assert result.trajectories == () and result.free_space is None
+    assert result.n_poses == 1 and result.timings["map"] == 0.0
+    assert result.message == ("the goal region lies 3.48 to 3.58 from the base; the arm reaches "
+                              "from 0 to 2.4")
+    inner = pfik.plan(scenes["inner_hole"], rng=0)
+    assert inner.message.endswith("the arm reaches from 0.8 to 1.6")
+
+
+def test_no_free_path_names_the_start(scenes):
+    result = pfik.plan(scenes["walled_goal"], rng=0)
+    assert result.trajectories == () and result.free_space is not None
+    assert result.message == ("no free end-effector path leads from [2.4, 0.0] to the goal: they "
+                              "lie in different parts of the free space")
+
+
+def test_arm_could_not_follow_says_where_it_got_stuck(scenes):
+    scene = scenes["blocked_arm"]
+    result = pfik.plan(scene, rng=0)
+    assert result.reason == "arm_could_not_follow" and result.chosen is None
+    stuck = result.stuck
+    assert stuck is not None
+    best = result.trajectories[result.best]
+    assert stuck is best.stuck
+    assert 0 <= stuck.stage < len(best.targets)
+    np.testing.assert_array_equal(stuck.target, best.targets[stuck.stage])
+    np.testing.assert_allclose(stuck.end_effector,
+                               scene.chain.end_effector(best.configurations[stuck.pose]))
+    # The arm stopped below the wall: it could not thread the slot at y 0.9-1.0.
+    assert stuck.end_effector[1] < 1.0
+    assert stuck.distance_to_goal > 0.5
+    assert "stuck from target" in result.message
+    assert result.best_distance == min(t.best_distance for t in result.trajectories)
+    # Every round followed the one candidate path, with fresh randomness.
+    assert [t.attempt for t in result.trajectories] == list(range(result.parameters.attempts))
+
+
+# -- the dictionary D and the result ------------------------------------------------
+def test_dictionary_D_keeps_every_tried_trajectory(scenes):
+    result = pfik.plan(scenes["corridor"], rng=1, try_all=True, attempts=2)
+    assert result.reached
+    d = result.D
+    assert len(d) == len(result.trajectories)
+    for (index, attempt), traj in d.items():
+        assert (traj.index, traj.attempt) == (index, attempt)
+        assert traj.configurations.shape[1] == 3
+        assert len(traj.aims) == traj.n_poses and traj.aims[0] == -1
+        assert np.all(np.diff(traj.aims) >= 0)  # stages in order
+        assert traj.marked == (traj.final_distance <= result.parameters.epsilon)
+        np.testing.assert_array_equal(traj.targets[-1], scenes["corridor"].goal.center)
+        assert_free(scenes["corridor"], traj.configurations)
+    # With try_all every candidate path is followed; each is marked at most once.
+    marked = [t.index for t in result.trajectories if t.marked]
+    assert len(marked) == len(set(marked))
+    assert {t.index for t in result.trajectories} == {0, 1}
+    assert set(result.timings) == set(pfik.planner.STAGES)
+    assert all(v >= 0 for v in result.timings.values())
+    assert result.timings["total"] >= result.timings["ik"] + result.timings["motion"]
+
+
+def test_optimal_paths_are_free_and_end_at_the_goal(scenes):
+    from shapely.geometry import Polygon
+
+    for name in REACHABLE:
+        scene = scenes[name]
+        result = pfik.plan(scene, rng=1)
+        obstacles = [Polygon(p) for p in scene.obstacles]
+        for traj in result.trajectories:
+            line = LineString(traj.optimal_path)
+            assert not any(line.intersects(p) for p in obstacles)
+            np.testing.assert_allclose(traj.optimal_path[-1], scene.goal.center)
+            steps = np.hypot(*np.diff(traj.targets, axis=0).T)
+            assert steps.max() <= result.parameters.spacing + 1e-12
+
+
+def test_end_effector_path_length_is_close_to_the_optimal_path(scenes):
+    result = pfik.plan(scenes["gap"], rng=2)
+    traj = result.trajectories[result.chosen]
+    optimal = LineString(traj.optimal_path).length
+    start = scenes["gap"].chain.end_effector(scenes["gap"].initial)
+    assert result.path_length() >= np.hypot(*(start - scenes["gap"].goal.center)) - 1e-9
+    assert result.path_length() == pytest.approx(optimal, rel=0.05)
+    assert result.path_length(step=None) <= result.path_length() + 1e-9
+
+
+def test_same_seed_same_plan_and_global_state_untouched(scenes):
+    np.random.seed(123)  # noqa: NPY002 - the global state pfik must leave alone
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    a = pfik.plan(scenes["gap"], rng=7)
+    b = pfik.plan(scenes["gap"], rng=7)
+    after = np.random.get_state()[1]  # noqa: NPY002
+    np.testing.assert_array_equal(before, after)
+    np.testing.assert_array_equal(a.configurations, b.configurations)
+    assert [t.marked for t in a.trajectories] == [t.marked for t in b.trajectories]
+    assert a.seed == 7
+    gen = np.random.default_rng(7)
+    c = pfik.plan(scenes["gap"], rng=gen)
+    assert c.seed is None
+    np.testing.assert_array_equal(c.configurations, a.configurations)
+
+
+# -- parameters ---------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"particles": 0}, "particles: expected an integer >= 1, got 0"),
+        ({"particles": 2.5}, "particles: expected an integer >= 1, got 2.5"),
+        ({"sigma": -0.1}, "sigma: expected a finite width > 0 (radians), got -0.1"),
+        ({"iterations": True}, "iterations: expected an integer >= 1, got True"),
+        ({"tolerance": float("nan")}, "tolerance: expected a finite distance > 0 (scene units), "
+                                      "got nan"),
+        ({"spacing": 0}, "spacing: expected a finite distance > 0 (scene units) or None (a "
+                         "fraction of the reach), got 0"),
+        ({"epsilon": "1e-3"}, "epsilon: expected a finite distance >= 0 (scene units), "
+                              "got '1e-3'"),
+        ({"try_all": 1}, "try_all: expected True or False, got 1"),
+        ({"attempts": 0}, "attempts: expected an integer >= 1, got 0"),
+        ({"max_step": 0.0}, "max_step: expected a finite angle > 0 (radians), got 0.0"),
+        ({"particle": 5}, "particle: unknown parameter; expected one of particles, sigma, "
+                          "iterations, tolerance, spacing, epsilon, final_iterations, "
+                          "max_trajectories, try_all, margin, clearance, attempts, lag, "
+                          "patience, repair_attempts, max_step, motion_iterations"),
+    ],
+)
+def test_bad_parameters_name_field_value_and_expectation(options, message, scenes):
+    with pytest.raises(PlanError) as info:
+        pfik.plan(scenes["gap"], **options)
+    assert str(info.value) == message
+    assert isinstance(info.value, ValueError)
+    assert info.value.field == next(iter(options))
+
+
+def test_bad_scene_and_parameters_object():
+    with pytest.raises(PlanError, match=r"^scene: expected a pfik.Scene, got str$"):
+        pfik.plan("gap")
+    with pytest.raises(PlanError, match=r"^parameters: expected a pfik.planner.PlanParameters, "
+                                        r"got dict$"):
+        pfik.plan(pfik.load_scene("gap"), {"particles": 3})
+
+
+def test_relative_defaults_follow_the_reach():
+    small = PlanParameters().resolve(Chain([1.0, 0.8, 0.6]))
+    assert (small.spacing, small.margin, small.clearance) == (0.1, 0.05, 0.24)
+    big = PlanParameters(margin=0.0).resolve(Chain([100.0, 80.0, 60.0]))
+    assert (big.spacing, big.margin, big.clearance) == (10.0, 0.0, 24.0)
+    assert PlanParameters(spacing=0.3).resolve(Chain([1.0])).spacing == 0.3
+
+
+def test_a_scene_in_other_units_plans_the_same_way():
+    # The gap example drawn in centimetres: same geometry, 100 times larger.
+    gap = pfik.load_scene("gap")
+    cm = Scene(bounds=gap.bounds * 100, obstacles=[p * 100 for p in gap.obstacles],
+               goal=Goal(center=gap.goal.center * 100, radius=gap.goal.radius * 100),
+               chain=Chain(gap.chain.lengths * 100), initial=gap.initial)
+    result = pfik.plan(cm, rng=0, tolerance=0.1, epsilon=0.1)
+    assert result.reached
+    assert result.parameters.spacing == pytest.approx(10.0)
+    assert_free(cm, result.configurations)
+
+
+# -- reach --------------------------------------------------------------------------------
+def test_reach_interval_of_discs_and_polygons():
+    assert reach_interval(Goal(center=(3.0, 4.0), radius=1.0), (0, 0)) == (4.0, 6.0)
+    assert reach_interval(Goal(center=(0.1, 0.0), radius=0.5), (0, 0)) == (0.0, 0.6)
+    square = Goal(polygon=[(2, -1), (4, -1), (4, 1), (2, 1)])
+    near, far = reach_interval(square, (0, 0))
+    assert near == 2.0 and far == pytest.approx(np.hypot(4, 1))
+
+
+@pytest.mark.parametrize(
+    ("center", "radius", "epsilon", "expected"),
+    [
+        ((2.4, 0.0), 0.0, 0.0, True),  # exactly at full stretch
+        ((2.45, 0.0), 0.0, 0.0, False),
+        ((2.45, 0.0), 0.06, 0.0, True),  # the disc reaches back into range
+        ((2.45, 0.0), 0.0, 0.06, True),  # so does epsilon
+        ((0.0, 0.0), 0.0, 0.0, True),  # 1 + 0.8 + 0.6 folds back to the base
+    ],
+)
+def test_within_reach(center, radius, epsilon, expected):
+    chain = Chain([1.0, 0.8, 0.6])
+    assert within_reach(chain, Goal(center=center, radius=radius), epsilon) is expected
+
+
+def test_within_reach_inner_hole():
+    chain = Chain([1.2, 0.4])  # cannot come closer than 0.8 to its base
+    assert not within_reach(chain, Goal(center=(0.5, 0.0), radius=0.2))
+    assert within_reach(chain, Goal(center=(0.5, 0.0), radius=0.3))
+
+
+# -- the parts used alone -------------------------------------------------------------------
+def test_optimal_paths_never_touch_an_obstacle_where_the_path_turns_back():
+    """Regression: a path that turns back round an obstacle's tip must keep clear of the tip."""
+    from pfik.freespace import optimal_path
+
+    bar = [(1.0, 1.9), (4.0, 1.9), (4.0, 2.1), (1.0, 2.1)]
+    tmap = TrapezoidalMap((0.0, 0.0, 4.0, 4.0), [bar], rng=0)
+    paths = Roadmap(tmap).paths((2.5, 3.0), (2.5, 1.0), k=3)
+    assert paths
+    obstacle = Polygon(bar)
+    for path in paths:
+        opt = optimal_path(tmap, path, margin=0.01)
+        assert LineString(opt.points).distance(obstacle) > 0.005
+        assert opt.length <= path.length + 1e-12
+
+
+def test_follow_alone_reaches_targets_on_a_line():
+    scene = pfik.load_scene("gap")
+    checker = CollisionChecker.from_scene(scene)
+    ik = pfik.ParticleFilterIK(scene.chain, checker=checker)
+    line = np.linspace((2.4, 0.0), (2.0, 0.5), 6)[1:]
+    traj = follow(scene.chain, line, scene.initial, scene.goal, ik, checker, rng=0)
+    ee = scene.chain.end_effector(traj.configurations)
+    assert np.hypot(*(ee[-1] - line[-1])) <= 1e-3
+    assert traj.stage_errors.max() <= 1e-3
+    assert not traj.marked and traj.stuck is not None  # the goal is elsewhere
+    assert_free(scene, traj.configurations)
+
+
+class _Teleport:
+    """A fake IK that always answers the same far-away (free) pose."""
+
+    def __init__(self, theta):
+        self.theta = np.asarray(theta, dtype=float)
+        self.calls = 0
+
+    def solve(self, target, initial=None, tolerance=1e-3, max_iterations=5, rng=None):
+        from types import SimpleNamespace
+
+        self.calls += 1
+        return SimpleNamespace(configuration=self.theta.copy(), error=0.0, iterations=1,
+                               success=True)
+
+
+def test_a_motion_through_an_obstacle_is_never_returned():
+    # A one-link arm; a wall stands between the start (pointing right) and the
+    # pose the fake solver answers (pointing up): both poses are free, the
+    # motion between them is not.
+    wall = [(1.0, 0.5), (1.2, 0.5), (1.2, 3.0), (1.0, 3.0)]
+    scene = Scene(bounds=(-3, -3, 3, 3), obstacles=[wall], goal=Goal(center=(0.0, 2.0), radius=0.05),
+                  chain=Chain([2.0]))
+    checker = CollisionChecker.from_scene(scene)
+    up = [np.pi / 2]
+    assert not checker.in_collision(up)
+    ik = _Teleport(up)
+    params = PlanParameters(repair_attempts=3, max_step=4.0)
+    traj = follow(scene.chain, [(0.0, 2.0)], scene.initial, scene.goal, ik, checker, params, rng=0)
+    assert traj.repairs == 4 and ik.calls == 4
+    assert not traj.marked
+    # What was kept is the free part of the motion, never the pose behind the wall.
+    assert np.all(traj.configurations[:, 0] < np.arctan2(0.5, 1.0))
+    assert_free(scene, traj.configurations)
+
+
+def test_a_jump_larger_than_max_step_is_not_taken():
+    scene = Scene(bounds=(-3, -3, 3, 3), obstacles=[], goal=Goal(center=(0.0, 2.0), radius=0.05),
+                  chain=Chain([2.0]))
+    checker = CollisionChecker.from_scene(scene)
+    traj = follow(scene.chain, [(0.0, 2.0)], scene.initial, scene.goal, _Teleport([np.pi / 2]),
+                  checker, PlanParameters(max_step=1.0), rng=0)
+    assert traj.n_poses == 1  # the arm stayed where it was
+    traj = follow(scene.chain, [(0.0, 2.0)], scene.initial, scene.goal, _Teleport([np.pi / 2]),
+                  checker, PlanParameters(max_step=2.0), rng=0)
+    assert traj.marked and traj.n_poses == 2
+
+
+def test_joint_limits_are_kept_along_every_motion():
+    # Joint limits: the IK keeps every pose within them, and the planner must
+    # write consecutive poses so that the motion between them does too.
+    chain = Chain([1.0, 0.8], limits=[[-0.5, 2.5], [-2.5, 2.5]])
+    scene = Scene(bounds=(-2, -2, 2, 2), obstacles=[[(1.0, -1.5), (1.4, -1.5), (1.4, -1.1)]],
+                  goal=Goal(center=(-0.6, 1.3), radius=0.05), chain=chain, initial=[0.0, 0.0])
+    result = pfik.plan(scene, rng=0)
+    assert result.reached
+    q = result.configurations
+    for a, b in itertools.pairwise(q):
+        s = np.linspace(0, 1, 50)[:, None]
+        assert chain.within_limits(a + s * (b - a)).all()
+    assert_free(scene, q)
+
+
+# -- random scenes ----------------------------------------------------------------------------
+@st.composite
+def random_scenes(draw):
+    n = draw(st.integers(2, 3))
+    lengths = draw(st.lists(st.floats(0.4, 1.0), min_size=n, max_size=n))
+    reach = sum(lengths)
+    size = reach + 0.4
+    boxes = []
+    for _ in range(draw(st.integers(1, 4))):
+        x = draw(st.floats(-size + 0.1, size - 0.5))
+        y = draw(st.floats(-size + 0.1, size - 0.5))
+        w = draw(st.floats(0.1, 0.6))
+        h = draw(st.floats(0.1, 0.6))
+        boxes.append([(x, y), (x + w, y), (x + w, y + h), (x, y + h)])
+    angle = draw(st.floats(-np.pi, np.pi))
+    dist = draw(st.floats(0.2, 1.0)) * reach
+    goal = (dist * np.cos(angle), dist * np.sin(angle))
+    initial = draw(st.lists(st.floats(-np.pi, np.pi), min_size=n, max_size=n))
+    try:
+        return Scene(bounds=(-size, -size, size, size), obstacles=boxes,
+                     goal=Goal(center=goal, radius=0.05), chain=Chain(lengths), initial=initial)
+    except SceneError:
+        assume(False)
+
+
+@settings(max_examples=25, suppress_health_check=[HealthCheck.too_slow,
+                                                   HealthCheck.filter_too_much])
+@given(random_scenes(), st.integers(0, 2**16))
+def test_whatever_plan_returns_passes_the_independent_checker(scene, seed):
+    result = pfik.plan(scene, rng=seed, attempts=1, max_trajectories=2)
+    assert result.reason in REASONS
+    assert result.reached == (result.reason == "reached")
+    assert result.reached == (result.final_distance <= result.parameters.epsilon)
+    np.testing.assert_array_equal(result.configurations[0], scene.initial)
+    assert_free(scene, result.configurations)
