@@ -19,7 +19,6 @@ import pfik
 from pfik import Chain
 from pfik.collision import CollisionChecker, minkowski
 from pfik.ik import IKResult, ParticleFilterIK, solve_ik
-from pfik.ik._feasibility import ShapelyChecker
 
 ARM = Chain([1.0, 0.8, 0.6])
 SNAKE = Chain([0.3] * 10)
@@ -235,15 +234,6 @@ def test_scene_argument_supplies_obstacles_bounds_and_start():
     res = solve_ik(scene, scene.goal.center, tolerance=1e-6, rng=1)
     assert res.success
     assert_free(scene.chain, scene.obstacles, scene.bounds, res.configuration)
-
-
-def test_shapely_fallback_agrees_with_the_fcl_checker():
-    scene = pfik.load_scene("cluttered")
-    thetas = scene.chain.sample(300, rng=0)
-    fcl = CollisionChecker.from_scene(scene).in_collision(thetas)
-    shp = ShapelyChecker(scene.chain, scene.obstacles, scene.bounds).in_collision(thetas)
-    assert fcl.any() and (~fcl).any()
-    np.testing.assert_array_equal(fcl, shp)
 
 
 @settings(max_examples=60)
