@@ -29,7 +29,7 @@ def test_null_space_projector_is_an_orthogonal_projector_onto_ker_j(theta):
     P = null_space_projector(J)
     np.testing.assert_allclose(J @ P, 0.0, atol=1e-9)
     np.testing.assert_allclose(P @ P, P, atol=1e-9)
-    np.testing.assert_allclose(P, P.T, atol=1e-12)
+    np.testing.assert_allclose(P, P.T, atol=1e-9)  # pinv rounding grows near singular poses
 
 
 @given(angles, st.floats(-0.05, 0.05), st.floats(-0.05, 0.05), st.floats(0.0, 2.0))
