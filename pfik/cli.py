@@ -96,6 +96,68 @@ def _add_scene(sub: argparse._SubParsersAction) -> None:
     p_show.set_defaults(func=_scene_show)
 
 
+# -- pfik ik ---------------------------------------------------------------------
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def _ik(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from pfik.chain import Chain
+    from pfik.ik import solve_ik
+    from pfik.io import load_scene
+
+    if (args.scene is None) == (args.lengths is None):
+        raise UsageError("pfik ik: give a scene (file or bundled name) or --lengths, not both")
+    if args.scene is not None:
+        scene = load_scene(args.scene)
+        chain, obstacles = scene.chain, scene
+        target = scene.goal.center if args.target is None else args.target
+        initial = scene.initial if args.initial is None else args.initial
+    else:
+        if args.target is None:
+            raise UsageError("pfik ik: --target X Y is required with --lengths")
+        chain, obstacles, target = Chain(args.lengths), None, args.target
+        initial = args.initial
+    result = solve_ik(chain, target, obstacles=obstacles, initial=initial,
+                      tolerance=args.tolerance, max_iterations=args.iterations,
+                      n_particles=args.particles, sigma=args.sigma, rng=args.rng)
+    status = "solved" if result.success else f"not solved ({result.reason})"
+    print(f"{status}: error {result.error:.3g} (tolerance {args.tolerance:g}) after "
+          f"{result.iterations} iterations, {result.elapsed * 1e3:.2f} ms")
+    print(f"  configuration (rad): {np.round(result.configuration, 6).tolist()}")
+    print(f"  end-effector: {np.round(result.end_effector, 6).tolist()}")
+    return 0 if result.success else 1
+
+
+def _add_ik(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "ik",
+        help="inverse kinematics alone: joint angles that put the end-effector at a point",
+        description="Solve inverse kinematics with the particle filter (sections 3-4), among a "
+        "scene's obstacles or in free space. Exit 0 solved, 1 not solved (with the reason). "
+        "Lengths in scene units, angles in radians.",
+    )
+    p.add_argument("scene", nargs="?", default=None,
+                   help="scene file or bundled name: its chain, obstacles, start, and goal as target")
+    p.add_argument("--lengths", type=_floats, default=None,
+                   help="link lengths of a chain in free space, e.g. 1,0.8,0.6")
+    p.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"), default=None,
+                   help="the point to reach (default: the scene's goal)")
+    p.add_argument("--initial", type=_floats, default=None, help="start angles, radians")
+    p.add_argument("--tolerance", type=float, default=1e-3,
+                   help="solved within this distance of the target, scene units (1e-3)")
+    p.add_argument("--iterations", type=int, default=50, help="iteration limit (50)")
+    p.add_argument("--particles", type=int, default=25, help="particles of the filter (25)")
+    p.add_argument("--sigma", type=float, default=0.03, help="exploration width, radians (0.03)")
+    p.add_argument("--rng", type=_seed, default=None, help="random seed, an integer >= 0")
+    p.set_defaults(func=_ik)
+
+
 # -- pfik plan -----------------------------------------------------------------
 def _plan(args: argparse.Namespace) -> int:
     from pfik.io import load_scene
@@ -156,14 +218,7 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
         "paper). Lengths in scene units, angles in radians.",
     )
     p.add_argument("scene", help="scene file (.toml or .json) or bundled name")
-    p.add_argument("--particles", type=int, default=25, help="particles of the filter (25)")
-    p.add_argument("--sigma", type=float, default=0.03, help="exploration width, radians (0.03)")
-    p.add_argument("--iterations", type=int, default=5,
-                   help="iteration limit of each intermediate stage (5)")
-    p.add_argument("--tolerance", type=float, default=1e-3,
-                   help="a stage ends within this distance of its target (1e-3)")
-    p.add_argument("--spacing", type=float, default=None,
-                   help="largest distance between intermediate targets (the arm's reach / 24)")
+    _add_paper_parameters(p, spacing=None, rng=None)
     p.add_argument("--epsilon", type=float, default=1e-3,
                    help="reached when the end-effector ends this close to G (1e-3)")
     p.add_argument("--final-iterations", type=int, default=50,
@@ -173,12 +228,26 @@ def _add_plan(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--attempts", type=int, default=6,
                    help="rounds of attempts over the candidate paths (6)")
     p.add_argument("--try-all", action="store_true", help="follow every candidate path")
-    p.add_argument("--rng", type=_seed, default=None, help="random seed (an integer >= 0)")
     p.add_argument("--out", default=None, help="write the plan figure (PNG)")
     p.add_argument("--gif", default=None, help="write the animation (GIF)")
     p.add_argument("--json", default=None, help="write the plan file (JSON, see pfik.load_plan)")
     p.add_argument("--dpi", type=int, default=110, help="figure resolution (110)")
     p.set_defaults(func=_plan)
+
+
+def _add_paper_parameters(p: argparse.ArgumentParser, spacing: float | None, rng: int | None) -> None:
+    """The parameters of section 7 shared by ``plan`` and ``gui``."""
+    p.add_argument("--particles", type=int, default=25, help="particles of the filter (25)")
+    p.add_argument("--sigma", type=float, default=0.03, help="exploration width, radians (0.03)")
+    p.add_argument("--iterations", type=int, default=5,
+                   help="iteration limit of each intermediate stage (5)")
+    p.add_argument("--tolerance", type=float, default=1e-3,
+                   help="a stage ends within this distance of its target, scene units (1e-3)")
+    p.add_argument("--spacing", type=float, default=spacing,
+                   help="largest distance between intermediate targets, scene units "
+                   f"({'the arm reach / 24' if spacing is None else spacing})")
+    p.add_argument("--rng", type=_seed, default=rng,
+                   help=f"random seed, an integer >= 0 ({'fresh entropy' if rng is None else rng})")
 
 
 def _seed(text: str) -> int:
@@ -242,12 +311,7 @@ def _add_gui(sub: argparse._SubParsersAction) -> None:
         "and an interactive matplotlib backend). Lengths in scene units, angles in radians.",
     )
     p.add_argument("scene", help="scene file (.toml or .json) or bundled name")
-    p.add_argument("--particles", type=int, default=25, help="particles of the filter (25)")
-    p.add_argument("--sigma", type=float, default=0.03, help="exploration width, radians (0.03)")
-    p.add_argument("--iterations", type=int, default=5, help="iterations per stage (5)")
-    p.add_argument("--tolerance", type=float, default=1e-3, help="stage tolerance (1e-3)")
-    p.add_argument("--spacing", type=float, default=0.1, help="target spacing (0.1)")
-    p.add_argument("--rng", type=_seed, default=0, help="random seed, an integer >= 0 (0)")
+    _add_paper_parameters(p, spacing=0.1, rng=0)
     p.add_argument("--dir", default=".", help="folder the save buttons write to (.)")
     p.set_defaults(func=_gui)
 
@@ -310,7 +374,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
 
 #: Functions that add a sub-command; later modules append theirs here.
 COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [
-    _add_scene, _add_plan, _add_gui, _add_sweep]
+    _add_scene, _add_ik, _add_plan, _add_gui, _add_sweep]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -74,3 +74,41 @@ def test_console_script_prints_no_traceback(tmp_path):
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
+
+
+def test_ik_in_free_space_and_among_a_scenes_obstacles(capsys):
+    import ast
+
+    import numpy as np
+
+    assert main(["ik", "--lengths", "1,0.8,0.6", "--target", "1.2", "0.9", "--tolerance", "1e-6",
+                 "--rng", "0"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("solved: error")
+    angles = ast.literal_eval(out.split("configuration (rad): ")[1].splitlines()[0])
+    np.testing.assert_allclose(pfik.Chain([1.0, 0.8, 0.6]).end_effector(angles), [1.2, 0.9],
+                               atol=1e-5)  # printed to 6 decimals
+    assert main(["ik", "gap", "--rng", "0"]) == 0
+    scene = pfik.load_scene("gap")
+    angles = ast.literal_eval(capsys.readouterr().out.split("configuration (rad): ")[1].splitlines()[0])
+    assert scene.first_contact(angles) is None
+
+
+def test_ik_unreachable_is_exit_1_with_the_reason(capsys):
+    assert main(["ik", "far_goal", "--rng", "0"]) == 1
+    assert capsys.readouterr().out.startswith("not solved (beyond_reach)")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["ik", "--lengths", "1,x", "--target", "1", "1"], "pfik ik: argument --lengths: expected"),
+        (["ik", "--lengths", "1,0.5"], "pfik ik: --target X Y is required with --lengths"),
+        (["ik", "gap", "--lengths", "1"], "pfik ik: give a scene (file or bundled name) or --lengths"),
+        (["ik", "--lengths", "1,0.8", "--target", "nan", "1"], "pfik: target: expected finite"),
+    ],
+)
+def test_ik_bad_input(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and err.count("\n") == 1
