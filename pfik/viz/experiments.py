@@ -187,7 +187,9 @@ def figure3(
     handles, labels = axes[0, 0].get_legend_handles_labels()
     if len(labels) > 1:
         fig.legend(handles, labels, loc="outside upper right", ncols=len(labels), frameon=False)
-    pooled = "" if baseline is not None else " (other parameters pooled)"
-    fig.suptitle(title or f"Effect of each parameter: median and interquartile range over runs{pooled}",
-                 fontsize=11, x=0.01, ha="left")
+    # One panel is narrow: break the default title so it is not cut off.
+    sep = "\n" if fig.get_figwidth() < 8 else " "
+    pooled = "" if baseline is not None else f"{sep}(other parameters pooled)"
+    default = f"Effect of each parameter:{sep}median and interquartile range over runs{pooled}"
+    fig.suptitle(title or default, fontsize=11, x=0.01, ha="left")
     return fig
