@@ -8,6 +8,7 @@ pfik and its peers in one process and writes ``results/<name>.md`` and ``.csv``.
 from __future__ import annotations
 
 import argparse
+import csv
 import importlib
 import sys
 import time
@@ -16,7 +17,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from _harness import Table, machine  # noqa: E402
+from _harness import RESULTS, Table, machine  # noqa: E402
 
 
 def main() -> int:
@@ -26,7 +27,12 @@ def main() -> int:
     args = parser.parse_args()
     available = sorted(p.stem for p in HERE.glob("*.py") if not p.stem.startswith("_") and p.stem != "run")
     names = args.names or available
-    summary = Table("summary", "pfik benchmark runs")
+    summary = Table("summary", "pfik benchmark runs (the latest run of each benchmark)")
+    # A run of some benchmarks keeps the other benchmarks' rows of earlier runs.
+    previous = RESULTS / "summary.csv"
+    if previous.exists():
+        with open(previous, newline="") as fh:
+            summary.rows = [r for r in csv.DictReader(fh) if r.get("benchmark") not in names]
     for name in names:
         if name not in available:
             print(f"pfik bench: no benchmark {name!r}; available: {', '.join(available)}", file=sys.stderr)
@@ -34,7 +40,7 @@ def main() -> int:
         print(f"== {name}", flush=True)
         t0 = time.perf_counter()
         importlib.import_module(name).main(quick=args.quick)
-        summary.add(benchmark=name, seconds=time.perf_counter() - t0)
+        summary.add(benchmark=name, seconds=time.perf_counter() - t0, date=time.strftime("%Y-%m-%d %H:%M"))
     summary.notes.append("machine: " + machine()["cpu"])
     summary.write()
     return 0
