@@ -396,7 +396,7 @@ def _pfik(*args: str) -> list[str]:
 
 def test_killed_sweep_resumes_with_every_run_exactly_once(tmp_path):
     out = tmp_path / "killed.csv"
-    args = ["sweep", REACHABLE, "--param", "particles=10,25", "--runs", "5", "--jobs", "2",
+    args = ["sweep", REACHABLE, "--param", "particles=10,25", "--runs", "15", "--jobs", "2",
             "--seed", "2", "--out", str(out), "--no-progress"]
     proc = subprocess.Popen(_pfik(*args), cwd=tmp_path, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, start_new_session=True)
@@ -413,17 +413,17 @@ def test_killed_sweep_resumes_with_every_run_exactly_once(tmp_path):
         proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()
     before = load_results(out)
-    assert 2 <= len(before) < 10  # killed part-way: some runs on disk, not all
+    assert 2 <= len(before) < 30  # killed part-way: some runs on disk, not all
 
     assert cli_main([*args, "--resume"]) == 0
     after = load_results(out)
-    sweep = Sweep.grid(REACHABLE, {"particles": [10, 25]}, runs=5, seed=2)
+    sweep = Sweep.grid(REACHABLE, {"particles": [10, 25]}, runs=15, seed=2)
     keys = [tuple(k) for k in after[["particles", "run"]].values]
-    assert len(after) == 10 and sorted(keys) == sorted({(s["particles"], k) for s in sweep.settings
-                                                        for k in range(5)})
+    assert len(after) == 30 and sorted(keys) == sorted({(s["particles"], k) for s in sweep.settings
+                                                        for k in range(15)})
     assert after.merge(before, how="inner").shape[0] == len(before)  # kept row for row
     assert (after["collisions"] == 0).all()
-    assert set(after["seed"]) == set(seeds_for(2, 5))
+    assert set(after["seed"]) == set(seeds_for(2, 15))
 
 
 def test_cli_sweep_writes_results_and_figure(tmp_path, capsys):
