@@ -37,9 +37,11 @@ import numpy as np
 import shapely
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 from _harness import Table, median, peak_memory_mb
 from matplotlib.tri import TrapezoidMapTriFinder, Triangulation
+from test_freespace_paths import staircase_corridor  # the channel the tests check with the funnel
 
 from pfik.freespace import Roadmap, TrapezoidalMap, optimal_path
 
@@ -70,20 +72,6 @@ def triangulation_with_edges(n_edges: int, seed: int = 0) -> Triangulation:
             return tri
         n = max(4, round(n * n_edges / e))
     return tri
-
-
-def corridor(n_walls: int, seed: int = 3):
-    """The staircase channel of tests/test_freespace_paths.py: n_walls walls in a row."""
-    rng = np.random.default_rng(seed)
-    centre = np.cumsum(rng.uniform(-0.6, 0.6, n_walls + 1))
-    half = rng.uniform(0.5, 1.0, n_walls + 1)
-    lo, hi = centre - half, centre + half
-    ymin, ymax = float(lo.min()) - 1, float(hi.max()) + 1
-    obstacles = []
-    for i in range(n_walls + 1):
-        obstacles.append([(i, ymin), (i + 1, ymin), (i + 1, lo[i]), (i, lo[i])])
-        obstacles.append([(i, hi[i]), (i + 1, hi[i]), (i + 1, ymax), (i, ymax)])
-    return (0.0, ymin, float(n_walls + 1), ymax), obstacles, (0.5, centre[0]), (n_walls + 0.5, centre[-1])
 
 
 def per_call_us(fn, args: list) -> tuple[float, float]:
@@ -157,7 +145,7 @@ def main(quick: bool = False) -> None:
     growth = build[big][0] / build[ref][0]
     growth_cpu = build[big][1] / build[ref][1]
     # the optimal path through a 50-wall corridor
-    bounds, obstacles, start, goal = corridor(50)
+    bounds, obstacles, start, goal = staircase_corridor(50, seed=3)
     cmap = TrapezoidalMap(bounds, obstacles, rng=0)
     (path,) = Roadmap(cmap).paths(start, goal)
     opt_s, opt_cpu = timed(lambda: optimal_path(cmap, path, margin=0.02), 10 if quick else 50)
