@@ -13,9 +13,21 @@ package does not choose a backend.
 * :mod:`pfik.viz.explorer` -- the interactive tool of section 7.
 """
 
-from pfik.viz.explorer import Explorer
-from pfik.viz.plan import animate_plan, draw_poses, plan_figure, plan_html, preprocessing_figure, save_gif
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from pfik.viz.scene import draw_arm, draw_scene, scene_figure
+
+# The explorer and the plan figures pull in the free-space and planner
+# modules; they load on first use so that drawing a scene stays quick.
+_LAZY = {
+    "Explorer": "pfik.viz.explorer",
+    **{name: "pfik.viz.plan" for name in (
+        "animate_plan", "draw_poses", "plan_figure", "plan_html", "preprocessing_figure",
+        "save_gif")},
+}
 
 __all__ = [
     "Explorer",
@@ -29,3 +41,27 @@ __all__ = [
     "save_gif",
     "scene_figure",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'pfik.viz' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
+if TYPE_CHECKING:  # pragma: no cover
+    from pfik.viz.explorer import Explorer
+    from pfik.viz.plan import (
+        animate_plan,
+        draw_poses,
+        plan_figure,
+        plan_html,
+        preprocessing_figure,
+        save_gif,
+    )
