@@ -46,7 +46,16 @@ from independent_checker import IndependentChecker  # noqa: E402
 import pfik  # noqa: E402
 from pfik import Chain, Goal, Scene  # noqa: E402
 from pfik.collision import CollisionChecker  # noqa: E402
-from pfik.freespace import shortest_path_length  # noqa: E402
+from pfik.freespace import (  # noqa: E402
+    Roadmap,
+    TrapezoidalMap,
+    optimal_path,
+    partition,
+    shortest_path_length,
+    taut_lengths,
+    taut_path,
+)
+from pfik.planner import PlanParameters  # noqa: E402
 
 RESOLUTION = 0.0005  # radians between checked configurations of a motion
 
@@ -81,6 +90,36 @@ def clutter4() -> Scene:
 def scenes() -> list[Scene]:
     return [pfik.load_scene("corridor"), pfik.load_scene("gap"), pfik.load_scene("cluttered"),
             shelves(), clutter4()]
+
+
+def followable_shortest(scene: Scene, k: int = 20) -> tuple[float, int]:
+    """Shortest end-effector path among the classes the arm is long enough to follow.
+
+    The global shortest path may wrap the arm round an obstacle (a class no
+    arm of this length can follow, see pfik.planner.RuledOut). Among the
+    homotopy classes of the roadmap's ``k`` shortest distinct paths, keep those
+    whose optimal path (section 5.3, the planner's margin) the taut arm can
+    follow without needing more than its length, and return the
+    length of the shortest curve in the best of them (its taut path) and how
+    many classes passed. An upper estimate of the true bound when a better
+    class lies beyond the ``k`` paths.
+    """
+    chain = scene.chain
+    tmap = TrapezoidalMap(scene.bounds, scene.obstacles, rng=0)
+    start = chain.end_effector(scene.initial)
+    arm = chain.joint_positions(scene.initial)
+    margin = PlanParameters().resolve(chain).margin
+    best, passed = float("inf"), 0
+    for path in Roadmap(tmap).paths(start, scene.goal.center, k=k, distinct=True):
+        opt = optimal_path(tmap, path, margin=margin).points
+        curve = np.vstack([arm, partition(opt, 0.02 * chain.reach)[1:]])
+        need = taut_lengths(tmap, curve, range(len(arm), len(curve)))
+        if need is None or need.max() > chain.reach * (1 + 1e-9):
+            continue
+        passed += 1
+        taut = taut_path(tmap, path.points)
+        best = min(best, float(np.hypot(*np.diff(taut, axis=0).T).sum()))
+    return best, passed
 
 
 def end_effector_length(chain: Chain, q: np.ndarray, step: float = 0.001) -> float:
@@ -186,13 +225,14 @@ def main(quick: bool = False) -> None:
     have_ompl = _ompl() is not None
     table = Table("plan", "Planner: pfik.plan against OMPL RRTConnect, and the exact shortest path")
     pfik.plan(pfik.load_scene("gap"), rng=0)  # import and warm-up outside the timings
-    all_ratio, pfik_medians, ompl_medians, peaks = [], [], [], []
+    all_ratio, followable_ratio, pfik_medians, ompl_medians, peaks = [], [], [], [], []
     pfik_bad_total = ompl_bad_total = ompl_default_bad_total = 0
     for scene in scenes():
         checker = CollisionChecker.from_scene(scene)
         independent = IndependentChecker(scene)
         start = scene.chain.end_effector(scene.initial)
         exact = shortest_path_length(scene.bounds, scene.obstacles, start, scene.goal.center)
+        followable, n_classes = followable_shortest(scene)
         times, reached, lengths, bad = [], 0, [], 0
         o_times, o_ok, o_len, o_len_s, o_bad, o_bad_default = [], 0, [], [], 0, 0
         for seed in seeds:
@@ -218,7 +258,9 @@ def main(quick: bool = False) -> None:
                     o_bad_default += colliding_motions(independent, d["path"])
         _, peak = peak_memory_mb(lambda scene=scene: pfik.plan(scene, rng=0))
         ratio = median(lengths) / exact if lengths else float("nan")
+        f_ratio = median(lengths) / followable if lengths else float("nan")
         all_ratio.append(ratio)
+        followable_ratio.append(f_ratio)
         pfik_medians.append(median(times))
         peaks.append(peak)
         pfik_bad_total += bad
@@ -226,7 +268,8 @@ def main(quick: bool = False) -> None:
             scene=scene.name, runs=len(seeds), pfik_reached=f"{reached}/{len(seeds)}",
             pfik_median_ms=median(times) * 1e3, pfik_p90_ms=percentile(times, 90) * 1e3,
             pfik_ee_length=median(lengths) if lengths else float("nan"),
-            exact_shortest=exact, length_ratio=ratio, pfik_collisions=bad,
+            exact_shortest=exact, length_ratio=ratio, followable_shortest=followable,
+            followable_classes=n_classes, followable_ratio=f_ratio, pfik_collisions=bad,
             peak_mb=peak,
         )
         if have_ompl and o_times:
@@ -266,8 +309,19 @@ def main(quick: bool = False) -> None:
         table.notes.append("OMPL (PyPI `ompl`) is not importable here: its columns are skipped "
                            "(pip install ompl).")
     worst = max(r for r in all_ratio if np.isfinite(r)) if any(np.isfinite(all_ratio)) else np.nan
+    over = [f"{s.name} {r:.3f}" for s, r in zip(scenes(), all_ratio, strict=True) if r > 1.05]
     table.notes.append(f"Target: end-effector length <= 1.05 x exact shortest: "
-                       f"{'met' if worst <= 1.05 else 'NOT met'} (worst median ratio {worst:.3f}).")
+                       f"{'met' if worst <= 1.05 else 'NOT met'} (worst median ratio {worst:.3f}"
+                       + (f"; over it: {', '.join(over)}" if over else "") + ").")
+    f_worst = max(r for r in followable_ratio if np.isfinite(r))
+    table.notes.append(
+        "followable_shortest: the exact shortest end-effector path among the homotopy classes "
+        "(of the roadmap's 20 shortest distinct paths) that an arm of this length can follow at "
+        "all -- along which the arm, pulled taut round the obstacles, never needs more than its "
+        "length (pfik.freespace.taut_lengths). Where the global shortest path would wrap the arm "
+        "round an obstacle, no planner can reach exact_shortest; followable_classes says how many "
+        f"classes passed. Against it: worst median ratio {f_worst:.3f} "
+        f"({'within' if f_worst <= 1.05 else 'above'} 1.05).")
     table.notes.append(f"Target: zero collisions for pfik: "
                        f"{'met' if pfik_bad_total == 0 else 'NOT met'} ({pfik_bad_total}).")
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

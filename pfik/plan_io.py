@@ -3,8 +3,9 @@
 A plan file holds everything a :class:`~pfik.planner.PlanResult` says: the
 scene (in the scene-file structure of :mod:`pfik.io`), the parameters and
 seed, the outcome and its reason, and the dictionary ``D``: every tried
-trajectory with its paths, targets, configurations (radians) and mark. The
-trapezoidal map and roadmap are not stored (figures rebuild them from the
+trajectory with its paths, targets, configurations (radians) and mark, and
+the candidate paths ruled out as too long for the arm. The trapezoidal
+map and roadmap are not stored (figures rebuild them from the
 scene). Floats are written with ``repr`` precision, so configurations load back
 bit for bit::
 
@@ -14,7 +15,10 @@ bit for bit::
      "chosen": 0, "best": 0, "final_distance": 0.0, "best_distance": 0.0,
      "stuck": null, "timings": {"map": 0.002, ...},
      "configurations": [[0.0, 0.0, 0.0], ...],
-     "trajectories": [{"index": 0, "marked": true, "configurations": [...], ...}]}
+     "trajectories": [{"index": 0, "marked": true, "configurations": [...], ...}],
+     "ruled_out": [{"index": 1, "stage": 11, "needed": 3.9, "optimal_path": [...]}]}
+
+Files written before ``ruled_out`` existed load with none ruled out.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from pfik.io import scene_from_dict, scene_to_dict
-from pfik.planner import STAGES, PlanError, PlanParameters, PlanResult, Stuck, Trajectory
+from pfik.planner import STAGES, PlanError, PlanParameters, PlanResult, RuledOut, Stuck, Trajectory
 from pfik.scene import REASONS, SceneError
 
 __all__ = ["PLAN_FORMAT", "PLAN_VERSION", "load_plan", "plan_from_dict", "plan_to_dict", "save_plan"]
@@ -88,6 +92,8 @@ def plan_to_dict(result: PlanResult) -> dict[str, Any]:
         "timings": dict(result.timings),
         "configurations": result.configurations.tolist(),
         "trajectories": [_trajectory_to(t) for t in result.trajectories],
+        "ruled_out": [{"index": r.index, "stage": r.stage, "needed": r.needed,
+                       "optimal_path": r.optimal_path.tolist()} for r in result.ruled_out],
     }
 
 
@@ -243,6 +249,15 @@ def plan_from_dict(data: Any) -> PlanResult:
         if value is not None and not 0 <= value < len(tried):
             raise PlanError(key, f"expected an index into the {len(tried)} trajectories, "
                             f"got {value}")
+    raw_ruled = data.get("ruled_out", []) if isinstance(data, dict) else []
+    if not isinstance(raw_ruled, list):
+        raise PlanError("ruled_out", f"expected a list, got {raw_ruled!r}")
+    ruled_out = []
+    for i, item in enumerate(raw_ruled):
+        u = _Reader(item, f"ruled_out[{i}]")
+        ruled_out.append(RuledOut(index=int(u.integer("index")), stage=int(u.integer("stage")),
+                                  needed=u.number("needed"),
+                                  optimal_path=u.array("optimal_path", (-1, 2))))
     return PlanResult(
         scene=scene,
         reached=reached,
@@ -259,6 +274,7 @@ def plan_from_dict(data: Any) -> PlanResult:
         message=str(r.get("message")),
         seed=r.integer("seed", optional=True),
         free_space=None,
+        ruled_out=tuple(ruled_out),
     )
 
 

@@ -36,6 +36,15 @@ What pfik adds to the paper
   stage is solved again from there; a motion that cannot be certified free is
   never returned (the arm stays at its last free pose instead). Every pose of
   a result, reached or not, is free, and so is every motion between them.
+* **Paths the arm is too short for are not tried.** With its base fixed and
+  its links never crossing an obstacle, the arm can only be deformed within
+  the homotopy class of "the arm at ``R_0``, then the end-effector's path so
+  far". When the shortest curve of that class
+  (:func:`pfik.freespace.taut_lengths`) is longer than the arm at some target,
+  the arm cannot get there, whatever the filter does: typically the path
+  would wrap the arm round an obstacle. Such candidates are recorded in
+  :attr:`PlanResult.ruled_out` and skipped (``taut_check``); the paper would
+  follow them until the arm got stuck.
 * **Room to spare first.** Each stage first asks filters whose feasibility
   test keeps a clearance from the obstacles, ``B``'s border and the other links
   (:class:`Cautious`: ``clearance`` times 1, 0.4 and 0.12 in turn, starting one
@@ -87,6 +96,7 @@ __all__ = [
     "PlanError",
     "PlanParameters",
     "PlanResult",
+    "RuledOut",
     "Stuck",
     "Trajectory",
     "follow",
@@ -218,6 +228,11 @@ class PlanParameters:
     motion_iterations : int
         Step limit of one swept-motion check; a motion not certified within it
         counts as blocked. Default 2000.
+    taut_check : bool
+        Skip the candidate paths that the arm provably cannot follow: those
+        along which the arm, pulled taut round the obstacles, would need to be
+        longer than it is (see :func:`pfik.freespace.taut_lengths` and
+        :class:`RuledOut`). Default True.
 
     Examples
     --------
@@ -247,6 +262,7 @@ class PlanParameters:
     repair_attempts: int = 2
     max_step: float = 1.0
     motion_iterations: int = 2000
+    taut_check: bool = True
 
     def __post_init__(self) -> None:
         checks = {
@@ -258,7 +274,7 @@ class PlanParameters:
             "epsilon": lambda v: _number("epsilon", v, _DISTANCE0, allow_zero=True),
             "final_iterations": lambda v: _integer("final_iterations", v, 1),
             "max_trajectories": lambda v: _integer("max_trajectories", v, 1),
-            "try_all": _boolean,
+            "try_all": lambda v: _boolean("try_all", v),
             "margin": lambda v: _optional("margin", v, _DISTANCE0, True),
             "clearance": lambda v: _optional("clearance", v, _DISTANCE0, True),
             "attempts": lambda v: _integer("attempts", v, 1),
@@ -267,6 +283,7 @@ class PlanParameters:
             "repair_attempts": lambda v: _integer("repair_attempts", v, 0),
             "max_step": lambda v: _number("max_step", v, "a finite angle > 0 (radians)"),
             "motion_iterations": lambda v: _integer("motion_iterations", v, 1),
+            "taut_check": lambda v: _boolean("taut_check", v),
         }
         for name, check in checks.items():
             object.__setattr__(self, name, check(getattr(self, name)))
@@ -293,9 +310,9 @@ def _optional(name: str, value: Any, what: str, allow_zero: bool) -> float | Non
     return _number(name, value, what + " or None (a fraction of the reach)", allow_zero)
 
 
-def _boolean(value: Any) -> bool:
+def _boolean(name: str, value: Any) -> bool:
     if not isinstance(value, (bool, np.bool_)):
-        raise PlanError("try_all", f"expected True or False, got {value!r}")
+        raise PlanError(name, f"expected True or False, got {value!r}")
     return bool(value)
 
 
@@ -325,6 +342,39 @@ class Stuck:
     end_effector: FloatArray
     pose: int
     distance_to_goal: float
+
+
+@dataclass(frozen=True)
+class RuledOut:
+    """A candidate path that the arm cannot follow, known before trying it.
+
+    The base is fixed and no link ever crosses an obstacle, so while the
+    end-effector moves along a path, the arm -- seen as a curve from the base
+    to the end-effector -- can only be deformed within the class of "the arm
+    at ``R_0``, then the path so far" (its homotopy class, the ends held). The
+    shortest curve of that class (:func:`pfik.freespace.taut_lengths`) is a
+    lower bound on the arm's length; where it exceeds the arm's length the
+    arm cannot be there. Typically such a path would wrap the arm round an
+    obstacle. The test ignores the links' thickness and the joint limits, so
+    it never rules out a path the arm could follow closely.
+
+    Attributes
+    ----------
+    index : int
+        Rank of the roadmap path among the candidates (0 = shortest).
+    stage : int
+        The first intermediate target the arm cannot reach along it.
+    needed : float
+        The length the arm would need to reach that target along the path,
+        scene units (more than the arm's length).
+    optimal_path : (k, 2) ndarray
+        ``Opt(t, T)`` of the path, scene units.
+    """
+
+    index: int
+    stage: int
+    needed: float
+    optimal_path: FloatArray
 
 
 @dataclass(frozen=True, eq=False)
@@ -452,6 +502,10 @@ class PlanResult:
     free_space : FreeSpace or None
         The trapezoidal map and roadmap, for figures (``None`` for a result
         loaded from a file or decided before the map was built).
+    ruled_out : tuple of RuledOut
+        The candidate paths not followed because the arm is too short to
+        follow them (with ``taut_check``). When every candidate is ruled out,
+        each is still followed once, to show where the arm stops.
     """
 
     scene: Scene
@@ -469,6 +523,7 @@ class PlanResult:
     message: str
     seed: int | None = None
     free_space: FreeSpace | None = field(default=None, repr=False)
+    ruled_out: tuple[RuledOut, ...] = ()
 
     @property
     def D(self) -> dict[tuple[int, int], Trajectory]:
@@ -519,8 +574,10 @@ class PlanResult:
             f"{name}: {head}",
             f"  final distance to G {self.final_distance:.3g}, best {self.best_distance:.3g} "
             f"(epsilon {self.parameters.epsilon:g})",
-            f"  {self.n_poses} poses, {len(self.trajectories)} trajectories tried, "
-            f"{self.timings['total'] * 1e3:.0f} ms",
+            f"  {self.n_poses} poses, {len(self.trajectories)} trajectories tried"
+            + (f" ({_count(len(self.ruled_out), 'candidate path')} ruled out: the arm is too "
+               "short)" if self.ruled_out else "")
+            + f", {self.timings['total'] * 1e3:.0f} ms",
             f"  {self.message}",
         ])
 
@@ -801,14 +858,37 @@ class _Candidate:
     graph_path: FloatArray
     optimal_path: FloatArray
     targets: FloatArray
+    ruled_out: RuledOut | None = None
 
 
-def _candidates(tmap: Any, paths: Sequence[Any], start: FloatArray, params: PlanParameters,
+def _taut_check(tmap: Any, chain: Chain, initial: FloatArray, index: int,
+                optimal: FloatArray, targets: FloatArray) -> RuledOut | None:
+    """Why the arm cannot follow these targets from ``initial`` (None when it may)."""
+    from pfik.freespace import taut_lengths
+
+    # The arm at R_0 as a curve from the base, then the targets: consecutive
+    # targets lie on the optimal path, whose pieces are free.
+    joints = chain.joint_positions(initial)
+    curve = np.vstack([joints, targets])
+    stops = range(len(joints), len(curve))
+    needed = taut_lengths(tmap, curve, stops)
+    if needed is None:
+        return None  # a link of R_0 touches the map's boundary: no class to speak of
+    over = np.flatnonzero(needed > chain.reach * (1 + 1e-9))
+    if not len(over):
+        return None
+    k = int(over[0])
+    return RuledOut(index=index, stage=k, needed=float(needed[k]), optimal_path=optimal)
+
+
+def _candidates(tmap: Any, paths: Sequence[Any], scene: Scene, params: PlanParameters,
                 timings: dict[str, float]) -> list[_Candidate]:
-    """``Opt(t, T)`` and the partition of every distinct candidate path, shortest first."""
+    """``Opt(t, T)``, the partition and the taut-arm test of every distinct candidate path."""
     from shapely.geometry import LineString
 
     from pfik.freespace import optimal_path, partition
+
+    start = scene.chain.end_effector(scene.initial)
 
     out: list[_Candidate] = []
     size = float(np.ptp(np.reshape(tmap.bounds, (2, 2)), axis=0).max())
@@ -825,7 +905,12 @@ def _candidates(tmap: Any, paths: Sequence[Any], start: FloatArray, params: Plan
             targets = np.asarray(partition(opt, params.spacing), dtype=float)
         if len(targets) > 1 and np.allclose(targets[0], start):
             targets = targets[1:]  # where the end-effector already is
-        out.append(_Candidate(index, np.asarray(path.points, dtype=float), opt, targets))
+        ruled_out = None
+        if params.taut_check:
+            with _timer(timings, "graph"):
+                ruled_out = _taut_check(tmap, scene.chain, scene.initial, index, opt, targets)
+        out.append(_Candidate(index, np.asarray(path.points, dtype=float), opt, targets,
+                              ruled_out))
     return out
 
 
@@ -843,7 +928,9 @@ def plan(
     Builds the trapezoidal map of the obstacles, the roadmap and its candidate
     end-effector paths (shortest first); for each, the optimal path, its
     partition into intermediate targets and the IK stages along it, until one
-    trajectory is marked (or every one was tried, with ``try_all``).
+    trajectory is marked (or every one was tried, with ``try_all``). Paths
+    that the arm is provably too short to follow are skipped
+    (:class:`RuledOut`).
 
     Parameters
     ----------
@@ -902,9 +989,11 @@ def plan(
     start = chain.end_effector(scene.initial)
 
     def finish(reason: str, message: str, tried: Sequence[Trajectory] = (),
-               free_space: FreeSpace | None = None) -> PlanResult:
+               free_space: FreeSpace | None = None,
+               ruled_out: tuple[RuledOut, ...] = ()) -> PlanResult:
         timings["total"] = time.perf_counter() - t_start
-        return _result(scene, params, reason, message, tried, timings, seed, free_space)
+        return replace(_result(scene, params, reason, message, tried, timings, seed, free_space),
+                       ruled_out=ruled_out)
 
     # beyond_reach needs no map: the goal lies outside the ring the arm sweeps.
     if not within_reach(chain, goal, params.epsilon):
@@ -927,7 +1016,13 @@ def plan(
         return finish("no_free_path", (
             f"no free end-effector path leads from {np.round(start, 3).tolist()} to the goal: "
             "they lie in different parts of the free space"), free_space=free_space)
-    candidates = _candidates(tmap, paths, start, params, timings)
+    candidates = _candidates(tmap, paths, scene, params, timings)
+    ruled_out = tuple(c.ruled_out for c in candidates if c.ruled_out is not None)
+    followable = [c for c in candidates if c.ruled_out is None]
+    # When the arm is too short for every candidate, follow each once anyway:
+    # the result then shows where it stops.
+    rounds = params.attempts if followable else 1
+    followable = followable or candidates
 
     checker = checker if checker is not None else CollisionChecker.from_scene(scene)
     solvers = [ParticleFilterIK(chain, checker=Cautious(scene, c, checker),
@@ -939,8 +1034,8 @@ def plan(
     # Rounds: every candidate in order of length, then again with fresh randomness.
     tried: list[Trajectory] = []
     marked: set[int] = set()
-    for attempt in range(params.attempts):
-        for c in candidates:
+    for attempt in range(rounds):
+        for c in followable:
             if c.index in marked:
                 continue
             traj = follow(chain, c.targets, scene.initial, goal, solvers, checker, params, gen,
@@ -956,10 +1051,19 @@ def plan(
 
     if marked:
         return finish("reached", f"reached the goal along candidate path {min(marked)}",
-                      tried, free_space)
-    return finish("arm_could_not_follow", (
-        f"the arm could not follow any of the {len(candidates)} candidate end-effector "
-        f"paths to the goal in {params.attempts} rounds"), tried, free_space)
+                      tried, free_space, ruled_out)
+    if len(ruled_out) == len(candidates):
+        least = min(ruled_out, key=lambda r: r.needed)
+        which = ("the only candidate end-effector path" if len(candidates) == 1 else
+                 f"all {len(candidates)} candidate end-effector paths")
+        message = (f"the arm (length {chain.reach:.3g}) is too short for {which}: following "
+                   f"{'it' if len(candidates) == 1 else 'them'} would stretch it round the "
+                   f"obstacles to {least.needed:.3g} or more")
+    else:
+        message = (f"the arm could not follow any of the "
+                   f"{_count(len(candidates) - len(ruled_out), 'candidate end-effector path')} "
+                   f"it is long enough for in {_count(rounds, 'round')}")
+    return finish("arm_could_not_follow", message, tried, free_space, ruled_out)
 
 
 class Cautious:
@@ -1063,6 +1167,10 @@ def _result(scene: Scene, params: PlanParameters, reason: str, message: str,
         best_distance=best_distance, stuck=stuck, timings=dict(timings), parameters=params,
         message=message, seed=seed, free_space=free_space,
     )
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 def _polyline(chain: Chain, q: FloatArray) -> float:

@@ -135,13 +135,25 @@ def test_arm_could_not_follow_says_where_it_got_stuck(scenes):
     np.testing.assert_array_equal(stuck.target, best.targets[stuck.stage])
     np.testing.assert_allclose(stuck.end_effector,
                                scene.chain.end_effector(best.configurations[stuck.pose]))
-    # The arm stopped below the wall: it could not thread the slot at y 0.9-1.0.
-    assert stuck.end_effector[1] < 1.0
+    # The arm stopped at the slot (y 0.9-1.0): it is too short to thread it.
+    assert stuck.end_effector[1] < 1.1
     assert stuck.distance_to_goal > 0.5
     assert "stuck from target" in result.message
     assert result.best_distance == min(t.best_distance for t in result.trajectories)
-    # Every round followed the one candidate path, with fresh randomness.
-    assert [t.attempt for t in result.trajectories] == list(range(result.parameters.attempts))
+    # The taut-arm test knew: the one candidate path needs a longer arm from
+    # some target on, and the filter never got past it. The path is followed
+    # once, to show where the arm stops, not in every round.
+    (ruled,) = result.ruled_out
+    assert ruled.index == best.index == 0 and ruled.needed > scene.chain.reach
+    assert stuck.stage <= ruled.stage
+    assert [t.attempt for t in result.trajectories] == [0]
+    assert result.message.startswith("the arm (length 2.4) is too short for the only candidate "
+                                     "end-effector path: following it would stretch it round the "
+                                     "obstacles to 2.42 or more; best distance")
+    # Without the test every round follows it again, with fresh randomness.
+    slow = pfik.plan(scene, rng=0, taut_check=False, attempts=2)
+    assert slow.ruled_out == () and [t.attempt for t in slow.trajectories] == [0, 1]
+    assert max(t.stuck.stage for t in slow.trajectories) <= ruled.stage
 
 
 # -- the dictionary D and the result ------------------------------------------------
@@ -161,10 +173,52 @@ def test_dictionary_D_keeps_every_tried_trajectory(scenes):
     # With try_all every candidate path is followed; each is marked at most once.
     marked = [t.index for t in result.trajectories if t.marked]
     assert len(marked) == len(set(marked))
-    assert {t.index for t in result.trajectories} == {0, 1}
+    # Path 0 (right round the box) would wrap the arm round it: ruled out, not tried.
+    assert [r.index for r in result.ruled_out] == [0]
+    assert {t.index for t in result.trajectories} == {1}
     assert set(result.timings) == set(pfik.planner.STAGES)
     assert all(v >= 0 for v in result.timings.values())
     assert result.timings["total"] >= result.timings["ik"] + result.timings["motion"]
+
+
+def _ee_trace(chain, q, step=0.01):
+    """End-effector positions along the motions of ``q``, at most ``step`` rad apart."""
+    pts = [chain.end_effector(q[0])]
+    for a, b in itertools.pairwise(q):
+        k = max(1, int(np.ceil(np.max(np.abs(b - a)) / step)))
+        pts += list(chain.end_effector(a + np.linspace(0, 1, k + 1)[1:, None] * (b - a)))
+    return np.array(pts)
+
+
+@pytest.mark.parametrize("name", ["corridor", "gap"])
+def test_the_arm_stays_in_the_class_the_taut_test_assumes(name, scenes):
+    """The theorem behind ``taut_check``, checked on real motions (the test off).
+
+    The loop "arm at R_0, end-effector's path, arm back down to the base" is
+    contractible at every pose, so the arm's own curve is in the class of "R_0
+    then the path"; its length bounds that class's taut length.
+    """
+    from pfik.freespace import taut_lengths, wall_crossings
+
+    scene = scenes[name]
+    chain = scene.chain
+    result = pfik.plan(scene, rng=3, taut_check=False, try_all=True, attempts=1)
+    tmap = result.free_space.tmap
+    base_arm = chain.joint_positions(scene.initial)
+    checked = 0
+    for traj in result.trajectories:
+        q = traj.configurations
+        for k in range(1, len(q)):
+            trace = _ee_trace(chain, q[:k + 1])
+            loop = np.vstack([base_arm, trace[1:], chain.joint_positions(q[k])[::-1][1:]])
+            word = wall_crossings(tmap, loop)
+            if word is None:
+                continue  # a sampled chord grazed an obstacle: no class to compare
+            checked += 1
+            assert word == [[]], (traj.index, k)
+            curve = np.vstack([base_arm, trace[1:]])
+            assert taut_lengths(tmap, curve, [len(curve) - 1])[0] <= chain.reach * (1 + 1e-9)
+    assert checked >= 20
 
 
 def test_optimal_paths_are_free_and_end_at_the_goal(scenes):
@@ -228,7 +282,9 @@ def test_same_seed_same_plan_and_global_state_untouched(scenes):
         ({"particle": 5}, "particle: unknown parameter; expected one of particles, sigma, "
                           "iterations, tolerance, spacing, epsilon, final_iterations, "
                           "max_trajectories, try_all, margin, clearance, attempts, lag, "
-                          "patience, repair_attempts, max_step, motion_iterations"),
+                          "patience, repair_attempts, max_step, motion_iterations, "
+                          "taut_check"),
+        ({"taut_check": "yes"}, "taut_check: expected True or False, got 'yes'"),
     ],
 )
 def test_bad_parameters_name_field_value_and_expectation(options, message, scenes):

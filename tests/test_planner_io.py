@@ -51,6 +51,23 @@ def test_round_trip_keeps_everything(reached, stuck, tmp_path):
         assert plan_to_dict(back) == plan_to_dict(result)
 
 
+def test_ruled_out_paths_round_trip_and_old_files_load(stuck, tmp_path):
+    assert len(stuck.ruled_out) == 1  # blocked_arm: the arm is too short for its one path
+    back = pfik.load_plan(pfik.save_plan(stuck, tmp_path / "stuck.json"))
+    (a,), (b,) = back.ruled_out, stuck.ruled_out
+    assert (a.index, a.stage, a.needed) == (b.index, b.stage, b.needed)
+    np.testing.assert_array_equal(a.optimal_path, b.optimal_path)
+    # A file written before ruled_out existed: none ruled out.
+    raw = plan_to_dict(stuck)
+    del raw["ruled_out"]
+    raw["parameters"].pop("taut_check")
+    old = pfik.load_plan(_write(tmp_path, raw))
+    assert old.ruled_out == () and old.parameters.taut_check
+    raw["ruled_out"] = [{"index": 0, "stage": "x", "needed": 1.0, "optimal_path": [[0, 0]]}]
+    with pytest.raises(PlanError, match=r"bad\.json: ruled_out\[0\]\.stage: expected an integer, got 'x'$"):
+        pfik.load_plan(_write(tmp_path, raw))
+
+
 def test_unreached_plan_keeps_where_it_got_stuck(stuck, tmp_path):
     back = pfik.load_plan(pfik.save_plan(stuck, tmp_path / "stuck.json"))
     assert back.stuck.stage == stuck.stuck.stage
