@@ -62,7 +62,7 @@ References
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import fcl
 import numpy as np
@@ -153,6 +153,13 @@ class _Motion:
         before2 = np.concatenate(([0.0], np.cumsum(lengths * self.rate**2)[:-1]))
         self.accel = before2 + self.rate**2 * self.radius
         self._cache: dict[tuple[float, bool], tuple[FloatArray, FloatArray]] = {}
+        self._poses: tuple[float, Any] | None = None
+
+    def poses(self, s: float) -> Any:
+        """The checker's link poses at ``s`` (one configuration), shared by the constraints."""
+        if self._poses is None or self._poses[0] != s:
+            self._poses = (s, self.checker._poses((self.a + s * self.delta)[None]))
+        return self._poses[1]
 
     def corners(self, s: float, grown: bool) -> tuple[FloatArray, FloatArray]:
         """Corner positions and velocities (per unit of s) of every link, each ``(n, 4, 2)``.
@@ -205,7 +212,7 @@ def _obstacle_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bo
     if g.n_pieces == 0 or not np.any(motion.speed > 0):
         return np.inf, None, False
     eps = ck._eps
-    q = ck._poses((motion.a + s * motion.delta)[None])
+    q = motion.poses(s)
     # Only pieces a link could reach in the rest of the motion are asked.
     reach = motion.speed * (1.0 - s) + eps
     lo, hi = ck._piece_lo, ck._piece_hi
@@ -237,6 +244,12 @@ def _obstacle_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bo
             normal[j] = gap / norm
     if nearest_contact[1] is not None:
         return 0.0, nearest_contact[1], True
+    first = (dist - 2 * eps) / motion.speed[links]
+    if first.min() >= 1.0 - s:
+        # The first-order bound alone certifies the rest of the motion (the
+        # usual case for the planner's short motions): skip the finer one.
+        j = int(np.argmin(first))
+        return float(first[j]), Contact(int(links[j]), "obstacle", int(g.owner[pieces[j]])), False
     # The separating line through fcl's nearest points, re-measured here
     # exactly: the piece lies beyond min over its vertices of normal . v, and
     # the link box's corners must stay short of it.
@@ -266,11 +279,21 @@ def _bounds_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool
     b = ck._working_bounds
     if b is None or not np.any(motion.speed > 0):
         return np.inf, None, False
+    moving = motion.speed > 0
+    # First order, from each link's bounding box: no point of link i moves
+    # faster than speed_i. Enough for the rest of most motions.
+    q = motion.poses(s)
+    x, y, ex, ey = q.x[0], q.y[0], q.ex[0], q.ey[0]
+    box_gap = np.minimum(np.minimum(x - ex - b[0], y - ey - b[1]), np.minimum(b[2] - x - ex, b[3] - y - ey))
+    with np.errstate(divide="ignore"):
+        first = np.where(moving, box_gap / motion.speed, np.inf)
+    if np.all(box_gap > ck._eps) and first.min() >= 1.0 - s:
+        link = int(np.argmin(first))
+        return float(first[link]), Contact(link, "bounds"), False
     pos, vel = motion.corners(s, grown=False)
     # Gap of every corner to each wall, and how fast it closes: (n, 4 corners, 4 walls).
     gap = np.stack((pos[..., 0] - b[0], pos[..., 1] - b[1], b[2] - pos[..., 0], b[3] - pos[..., 1]), -1)
     closing = np.stack((-vel[..., 0], -vel[..., 1], vel[..., 0], vel[..., 1]), -1)
-    moving = motion.speed > 0
     stuck = moving[:, None, None] & (gap <= ck._eps) & (closing >= 0)
     if np.any(stuck):
         link = int(np.argwhere(stuck)[0, 0])
@@ -290,7 +313,7 @@ def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
     closing = motion.speed[i] + motion.speed[k]
     if not np.any(closing > 0):
         return np.inf, None, False
-    q = ck._poses((motion.a + s * motion.delta)[None])
+    q = motion.poses(s)
     half = np.stack((q.c[0], q.s[0]), axis=-1) * ck._half_length[:, None]
     centre = np.stack((q.x[0], q.y[0]), axis=-1)
     start, end = centre - half, centre + half
@@ -303,6 +326,10 @@ def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
     with np.errstate(divide="ignore", invalid="ignore"):
         # First order: the two links close in at most speed_i + speed_k.
         step = np.where(closing > 0, dist / closing, np.inf)
+    if np.all(dist > ck._eps) and step.min() >= 1.0 - s:
+        j = int(np.argmin(step))  # first order suffices for the rest of the motion
+        return float(step[j]), Contact(int(i[j]), "self", int(k[j])), False
+    with np.errstate(divide="ignore", invalid="ignore"):
         # Second order, across the line through the closest points: every
         # corner of link k must stay beyond every corner of link i.
         normal = gap_vec / seg[:, None]
