@@ -218,7 +218,7 @@ class PlanParameters:
     lag, patience : float, int
         An attempt is given up when the arm ends ``patience`` stages in a row
         more than ``lag * spacing`` from their targets; ``patience = 0`` never
-        gives up early. Defaults 2 and 3.
+        gives up early. Defaults 2 and 2.
     repair_attempts : int
         How many times a stage is solved again after its motion was found not to
         be free. Default 2.
@@ -258,7 +258,7 @@ class PlanParameters:
     clearance: float | None = None
     attempts: int = 6
     lag: float = 2.0
-    patience: int = 3
+    patience: int = 2
     repair_attempts: int = 2
     max_step: float = 1.0
     motion_iterations: int = 2000
