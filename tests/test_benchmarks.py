@@ -1,0 +1,31 @@
+"""The benchmark scripts stay importable (``make bench`` runs them; CI does not).
+
+A benchmark that no longer imports -- a renamed pfik name, a moved helper --
+only shows when someone runs ``make bench``; importing each one here catches
+it in every test run. Running them is ``make bench``'s job (they take minutes
+and need the ``bench`` extra's peers, which they import only when run).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+NAMES = sorted(p.stem for p in BENCHMARKS.glob("*.py") if not p.stem.startswith("_") and p.stem != "run")
+
+
+def test_the_runner_finds_the_benchmarks():
+    assert {"collision", "freespace", "ik", "kinematics", "plan", "sweep"} <= set(NAMES)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_benchmark_imports_and_has_main(name, monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCHMARKS.parent / "tests"))
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    monkeypatch.delitem(sys.modules, name, raising=False)
+    module = importlib.import_module(name)
+    assert callable(module.main)
