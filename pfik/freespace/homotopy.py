@@ -217,6 +217,19 @@ def _portals(tmap: TrapezoidalMap, word: list[Crossing]) -> list[tuple[Point, Po
     return portals
 
 
+def _taut_paths(tmap: TrapezoidalMap, polyline: ArrayLike,
+                stops: Sequence[int] | None) -> list[FloatArray] | None:
+    """The taut curve from the polyline's start to each stop (default its end)."""
+    pts = _polyline(polyline)
+    words = wall_crossings(tmap, pts, stops)
+    if words is None:
+        return None
+    ends = [len(pts) - 1] if stops is None else stops
+    start = tuple(pts[0])
+    return [np.array(_funnel(start, tuple(pts[end]), _portals(tmap, word)), dtype=float)
+            for word, end in zip(words, ends, strict=True)]
+
+
 def taut_path(tmap: TrapezoidalMap, polyline: ArrayLike) -> FloatArray | None:
     """The shortest curve homotopic to a free polyline (same ends, pulled taut round the obstacles).
 
@@ -241,12 +254,8 @@ def taut_path(tmap: TrapezoidalMap, polyline: ArrayLike) -> FloatArray | None:
     >>> taut_path(tmap, loop).tolist()          # under the box and up its right side
     [[0.5, 1.5], [1.0, 1.0], [2.0, 1.0], [2.5, 2.5]]
     """
-    pts = _polyline(polyline)
-    words = wall_crossings(tmap, pts)
-    if words is None:
-        return None
-    path = _funnel(tuple(pts[0]), tuple(pts[-1]), _portals(tmap, words[0]))
-    return np.array(path, dtype=float)
+    paths = _taut_paths(tmap, polyline, None)
+    return None if paths is None else paths[0]
 
 
 def taut_lengths(tmap: TrapezoidalMap, polyline: ArrayLike, stops: Sequence[int]) -> FloatArray | None:
@@ -277,13 +286,7 @@ def taut_lengths(tmap: TrapezoidalMap, polyline: ArrayLike, stops: Sequence[int]
     >>> taut_lengths(tmap, arm_then_path, [2, 4]).round(3).tolist()   # round the box's right side
     [3.0, 3.769]
     """
-    pts = _polyline(polyline)
-    words = wall_crossings(tmap, pts, stops)
-    if words is None:
+    paths = _taut_paths(tmap, polyline, stops)
+    if paths is None:
         return None
-    start = tuple(pts[0])
-    out = np.empty(len(words))
-    for j, (word, stop) in enumerate(zip(words, stops, strict=True)):
-        path = np.array(_funnel(start, tuple(pts[stop]), _portals(tmap, word)))
-        out[j] = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(path) > 1 else 0.0
-    return out
+    return np.array([float(np.hypot(*np.diff(p, axis=0).T).sum()) for p in paths])
