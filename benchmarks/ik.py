@@ -19,33 +19,48 @@ solve, check the answer for collision (shapely, not pfik's checker), retry
 from a uniformly random start, until a time budget. pfik runs once with its
 collision checker. A target counts as solved within a budget when a free
 answer within tolerance was found in that time; every answer is re-checked
-with the same shapely check.
+with the same shapely check (``tests/independent_checker.py``, which shares no
+code with ``pfik.collision``). The budgets are the thread's CPU time, for
+every solver alike: the machine is shared, and wall-clock time there measures
+the other jobs as much as the solver. For the same reason the solvers take
+turns target by target, and each runs twice on each target with the same
+randomness (the same seed for pfik, the same restarts for the peers); the
+faster run counts.
 
 Targets of issue 4, free space, tolerance 1e-5: success >= 99.9 %, median
 <= 0.25 ms (3 links) and <= 1 ms (10 links); cluttered: higher success than
 every peer-with-restarts at equal time budget; batch of 10,000 targets in one
 call with peak memory <= 500 MB.
 
-``python benchmarks/run.py ik [--quick]``.
+``python benchmarks/ik.py [--quick]`` or ``python benchmarks/run.py ik [--quick]``.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 import time
 import warnings
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
-from _harness import Table, median, peak_memory_mb, percentile
 
-from pfik import Chain
-from pfik.collision import CollisionChecker
-from pfik.ik import ParticleFilterIK, solve_ik
-from pfik.ik._feasibility import ShapelyChecker
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "tests"))
+
+from _harness import Table, median, peak_memory_mb, percentile  # noqa: E402
+from independent_checker import IndependentChecker  # noqa: E402
+
+from pfik import Chain, Goal, Scene  # noqa: E402
+from pfik.collision import CollisionChecker  # noqa: E402
+from pfik.ik import ParticleFilterIK, solve_ik  # noqa: E402
 
 CHAINS = {"3 links": [1.0, 0.8, 0.6], "10 links": [0.3] * 10}
 BUDGETS_MS = (2.0, 10.0, 50.0)
+CLOCK = time.thread_time  # the cluttered budgets: this thread's CPU time (module docstring)
+REPEATS = 2  # cluttered: runs per solver and target, with the same randomness; the fastest counts
 TARGETS = {  # issue 4, free space, tolerance 1e-5
     "3 links": ">= 99.9 %, median <= 0.25 ms",
     "10 links": ">= 99.9 %, median <= 1 ms",
@@ -60,6 +75,25 @@ def clutter(chain: Chain) -> tuple[list[np.ndarray], tuple[float, ...]]:
     polys = [np.array([(a, b), (c, b), (c, d), (a, d)]) * s for a, b, c, d in boxes]
     r = 3.0 * s
     return polys, (-r, -r, r, r)
+
+
+class Referee:
+    """The shapely re-check of ``tests/independent_checker.py``, as ``in_collision``.
+
+    It shares no code with :mod:`pfik.collision` (nor pfik's forward
+    kinematics), so it is both what a user without pfik would write and an
+    independent referee of every solver's answer.
+    """
+
+    def __init__(self, chain: Chain, polys: list[np.ndarray], bounds: tuple[float, ...]) -> None:
+        # IndependentChecker reads a scene's chain, obstacles and bounds only;
+        # the goal is required by Scene and unused here.
+        scene = Scene(bounds=bounds, obstacles=polys, chain=chain,
+                      goal=Goal(center=chain.end_effector(np.zeros(chain.n_links))))
+        self._check = IndependentChecker(scene)
+
+    def in_collision(self, thetas: np.ndarray) -> np.ndarray:
+        return ~self._check.free(thetas)
 
 
 # -- the peers ----------------------------------------------------------------------
@@ -144,12 +178,15 @@ def peers(chain: Chain, notes: list[str]) -> dict[str, Callable]:
 
 
 def summarise(table: Table, base: dict, times: list[float], errors: list[float],
-              solved: list[bool], target: str = "", cpu: list[float] | None = None) -> None:
+              solved: list[bool], target: str = "", cpu: list[float] | None = None,
+              iterations: list[int] | None = None) -> None:
     row = dict(base, targets=len(times), success_pct=100 * float(np.mean(solved)),
                median_ms=median(times) * 1e3, p90_ms=percentile(times, 90) * 1e3)
     if cpu is not None:
         row["median_cpu_ms"] = median(cpu) * 1e3
     row["median_error"] = median(errors)
+    if iterations is not None:
+        row["mean_iterations"] = float(np.mean(iterations))
     if target:
         row["issue_target"] = target
     table.add(**row)
@@ -165,7 +202,7 @@ def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> No
     for tol in (1e-5, 1e-3):
         base = dict(scene="free", chain=name, tolerance=tol)
         pf = ParticleFilterIK(chain)
-        times, cpu, errors, solved = [], [], [], []
+        times, cpu, errors, solved, iterations = [], [], [], [], []
         for i, t in enumerate(targets):
             c0, t0 = time.thread_time(), time.perf_counter()
             res = pf.solve(t, initial=zero, tolerance=tol, rng=i)
@@ -174,8 +211,9 @@ def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> No
             err = float(np.hypot(*(chain.end_effector(res.configuration) - t)))
             errors.append(err)
             solved.append(bool(err <= tol))
+            iterations.append(res.iterations)
         summarise(table, dict(base, solver="pfik"), times, errors, solved,
-                  TARGETS[name] if tol == 1e-5 else "", cpu)
+                  TARGETS[name] if tol == 1e-5 else "", cpu, iterations)
         for peer, solve in others.items():
             subset = targets[:n_slow] if peer == "ikpy" else targets
             times, cpu, errors, solved = [], [], [], []
@@ -190,52 +228,104 @@ def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> No
             summarise(table, dict(base, solver=peer), times, errors, solved, cpu=cpu)
 
 
+class _Counted:
+    """Counts the calls and configurations of a checker's ``in_collision``."""
+
+    def __init__(self, fn: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.fn, self.calls, self.configurations = fn, 0, 0
+
+    def __call__(self, thetas: np.ndarray) -> np.ndarray:
+        self.calls += 1
+        self.configurations += len(thetas)
+        return self.fn(thetas)
+
+
 def cluttered(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> None:
     polys, bounds = clutter(chain)
     fcl_checker = CollisionChecker(chain, polys, bounds)
-    recheck = ShapelyChecker(chain, polys, bounds)  # what a user writes; also the referee
+    # Counted on the instance, so the filter still sees pfik's own checker.
+    counted = _Counted(fcl_checker.in_collision)
+    fcl_checker.in_collision = counted  # type: ignore[method-assign]
+    recheck = Referee(chain, polys, bounds)  # what a user writes; also the referee
     rng = np.random.default_rng(2)
     pool = chain.sample(20 * n, rng=rng)
     free = pool[~recheck.in_collision(pool)]
     targets = chain.end_effector(free[:n])
     zero = np.zeros(chain.n_links)
     assert not recheck.in_collision(zero[None])[0], "the zero start must be free"
-    others = peers(chain, [])
     budget = max(BUDGETS_MS) / 1e3
     for tol in (1e-5, 1e-3):
-        base = dict(scene="cluttered", chain=name, tolerance=tol)
         pf = ParticleFilterIK(chain, checker=fcl_checker, bounds=bounds, obstacles=polys)
-        first: list[float] = []
-        errors: list[float] = []
-        for i, t in enumerate(targets):
-            t0 = time.perf_counter()
+
+        def pfik_run(i: int, t: np.ndarray, pf: ParticleFilterIK = pf,
+                     tol: float = tol) -> tuple[float, float, int]:
+            t0 = CLOCK()
             res = pf.solve(t, initial=zero, tolerance=tol, rng=i)
-            dt = time.perf_counter() - t0
+            dt = CLOCK() - t0
             ok = res.success and not recheck.in_collision(res.configuration[None])[0]
-            first.append(dt if ok else np.inf)
-            errors.append(res.error)
-        _clutter_row(table, dict(base, solver="pfik"), first, errors)
-        for peer, solve in others.items():
-            subset = targets[:n_slow] if peer == "ikpy" else targets
-            first, errors = [], []
-            restart = np.random.default_rng(3)
-            for t in subset:
-                t0 = time.perf_counter()
-                q0, found, best = zero, np.inf, np.inf
-                while time.perf_counter() - t0 < budget:
-                    q = solve(t, q0, tol)
-                    err = float(np.hypot(*(chain.end_effector(q) - t)))
-                    best = min(best, err)
-                    if err <= tol and not recheck.in_collision(q[None])[0]:
-                        found = time.perf_counter() - t0
-                        break
-                    q0 = chain.sample(1, rng=restart)[0]
-                first.append(found)
-                errors.append(best)
-            _clutter_row(table, dict(base, solver=f"{peer} + restarts"), first, errors)
+            return (dt if ok else np.inf), res.error, res.iterations
+
+        runs: dict[str, Callable[[int, np.ndarray], tuple[float, float, int]]] = {
+            "pfik": pfik_run}
+        for peer, solve in peers(chain, []).items():
+            runs[f"{peer} + restarts"] = _with_restarts(solve, chain, zero, tol, budget, recheck)
+        found: dict[str, list[float]] = {k: [] for k in runs}
+        errors: dict[str, list[float]] = {k: [] for k in runs}
+        work: dict[str, list[int]] = {k: [] for k in runs}
+        counted.calls = counted.configurations = 0
+        for i, t in enumerate(targets):
+            # Every solver on this target before the next, so that a burst of
+            # other jobs hits them alike; each runs REPEATS times with the same
+            # randomness, and the fastest run counts.
+            for key, run in runs.items():
+                if key.startswith("ikpy") and i >= n_slow:
+                    continue  # ikpy is slow: a subset
+                out = [run(i, t) for _ in range(REPEATS)]
+                found[key].append(min(o[0] for o in out))
+                errors[key].append(out[0][1])
+                work[key].append(out[0][2])
+        base = dict(scene="cluttered", chain=name, tolerance=tol)
+        for key in runs:
+            if key == "pfik":
+                calls = counted.calls / (REPEATS * len(targets))
+                _clutter_row(table, dict(base, solver=key), found[key], errors[key],
+                             iterations=work[key], calls=calls,
+                             per_call=counted.configurations / max(1, counted.calls))
+            else:
+                _clutter_row(table, dict(base, solver=key), found[key], errors[key],
+                             starts=work[key])
 
 
-def _clutter_row(table: Table, base: dict, first: list[float], errors: list[float]) -> None:
+def _with_restarts(solve: Callable[[np.ndarray, np.ndarray, float], np.ndarray], chain: Chain,
+                   zero: np.ndarray, tol: float, budget: float,
+                   recheck: Referee) -> Callable[[int, np.ndarray], tuple[float, float, int]]:
+    """What a user does without pfik: solve, check, restart from a random pose, until ``budget``.
+
+    The restarts of target ``i`` come from a generator seeded by ``i``, so a
+    repeated run makes the same attempts. Returns (time to the first free
+    answer within tolerance or inf, best error, solves made).
+    """
+
+    def run(i: int, t: np.ndarray) -> tuple[float, float, int]:
+        restart = np.random.default_rng([3, i])
+        t0 = CLOCK()
+        q0, best, k = zero, np.inf, 0
+        while CLOCK() - t0 < budget:
+            k += 1
+            q = solve(t, q0, tol)
+            err = float(np.hypot(*(chain.end_effector(q) - t)))
+            best = min(best, err)
+            if err <= tol and not recheck.in_collision(q[None])[0]:
+                return CLOCK() - t0, best, k
+            q0 = chain.sample(1, rng=restart)[0]
+        return np.inf, best, k
+
+    return run
+
+
+def _clutter_row(table: Table, base: dict, first: list[float], errors: list[float],
+                 iterations: list[int] | None = None, calls: float | None = None,
+                 per_call: float | None = None, starts: list[int] | None = None) -> None:
     t = np.array(first)
     ok = np.isfinite(t)
     row = dict(base, targets=len(t))
@@ -244,7 +334,60 @@ def _clutter_row(table: Table, base: dict, first: list[float], errors: list[floa
     row["median_ms_solved"] = median(t[ok]) * 1e3 if ok.any() else float("nan")
     row["p90_ms_solved"] = percentile(list(t[ok]), 90) * 1e3 if ok.any() else float("nan")
     row["median_error"] = median(errors)
+    if iterations is not None:
+        row["mean_iterations"] = float(np.mean(iterations))
+    if calls is not None:
+        row["checker_calls_per_target"] = calls
+        row["poses_per_checker_call"] = per_call
+    if starts is not None:
+        row["mean_starts"] = float(np.mean(starts))
+    if base["solver"] == "pfik" and base["tolerance"] == 1e-5:
+        row["issue_target"] = "success above every peer + restarts at each budget"
     table.add(**row)
+
+
+def verdicts(table: Table) -> list[str]:
+    """The issue-4 targets, each met or not, with the numbers measured in this run."""
+    out = []
+    rows = table.rows
+    for name, limit in (("3 links", 0.25), ("10 links", 1.0)):
+        r = next(x for x in rows if x["scene"] == "free" and x["chain"] == name
+                 and x["tolerance"] == 1e-5 and x["solver"] == "pfik")
+        met = r["success_pct"] >= 99.9 and r["median_cpu_ms"] <= limit
+        out.append(
+            f"issue 4, free space, {name}, tolerance 1e-5: success {r['success_pct']:.1f} % "
+            f"(target >= 99.9 %), median {r['median_cpu_ms']:.3f} ms CPU / "
+            f"{r['median_ms']:.3f} ms wall-clock (target <= {limit:g} ms): "
+            f"{'met' if met else 'NOT met'}"
+        )
+    for name in CHAINS:
+        for tol in (1e-5, 1e-3):
+            group = [x for x in rows if x["scene"] == "cluttered" and x["chain"] == name
+                     and x["tolerance"] == tol]
+            mine = next(x for x in group if x["solver"] == "pfik")
+            for b in BUDGETS_MS:
+                key = f"success_{b:g}ms_pct"
+                best = max((x for x in group if x["solver"] != "pfik"), key=lambda x: x[key])
+                if mine[key] > best[key]:
+                    verdict = "met"
+                elif mine[key] == best[key]:
+                    verdict = "tied, not strictly higher"
+                else:
+                    verdict = "NOT met"
+                out.append(
+                    f"issue 4, cluttered, {name}, tolerance {tol:g}, {b:g} ms: pfik "
+                    f"{mine[key]:.1f} % vs best peer {best[key]:.1f} % ({best['solver']}): "
+                    f"{verdict}"
+                )
+    r = next((x for x in rows if x["scene"].startswith("batch")), None)
+    if r is not None:
+        met = r["targets"] >= 10_000 and r["peak_memory_mb"] <= 500
+        out.append(
+            f"issue 4, batch: {r['targets']} targets in one call, {r['targets_per_s']:.0f} "
+            f"targets/s, peak {r['peak_memory_mb']:.1f} MB (target 10,000 targets, <= 500 MB): "
+            f"{'met' if met else 'NOT met (a --quick run has fewer targets)'}"
+        )
+    return out
 
 
 def batch(table: Table, m: int) -> None:
@@ -304,26 +447,36 @@ def main(quick: bool = False) -> None:
         cluttered(free_table, name, Chain(lengths), n if name == "3 links" else n // 2, n_slow // 2)
     planner_stage(free_table, 100 if quick else 500)
     batch(free_table, 1000 if quick else 10_000)
+    load = os.getloadavg()
     free_table.notes += [
+        *verdicts(free_table),
         "success = end-effector within the tolerance (Euclidean, scene units) of the target; in "
-        "the cluttered scene also free of collision (re-checked with shapely for every solver)",
+        "the cluttered scene also free of collision (re-checked for every solver with the "
+        "independent shapely checker of tests/independent_checker.py)",
         "median_ms is wall-clock, median_cpu_ms the thread's CPU time, per target, on a shared "
-        "2-core machine with other jobs running (load average "
-        f"{os.getloadavg()[0]:.1f} at the end): compare solvers by their ratio, e.g. to the "
-        "numpy DLS reference, measured at 0.12 ms on an idle machine (GUIDE section 2)",
-        "pfik's free-space solves are numpy-bound: about 3.3 iterations on average from the zero "
-        "pose, some 60 numpy calls each, no resampling by default (ess_threshold=None picks 0 "
-        "at guided=0.75)",
+        f"2-core machine with other jobs running (load average {load[0]:.1f} / {load[1]:.1f} / "
+        f"{load[2]:.1f} over 1 / 5 / 15 min at the end of the run): compare solvers by their "
+        "ratio, e.g. to the numpy DLS reference, measured at 0.12 ms on an idle machine "
+        "(GUIDE section 2); the free-space verdicts use the CPU time",
+        "pfik's free-space solves: from the zero pose, far guided particles fold one joint to "
+        "the target's distance and swing onto it (fold=0.2), so most targets are reached in one "
+        "iteration (mean_iterations); no resampling by default (ess_threshold=None picks 0 at "
+        "guided=0.75)",
         f"ikpy is slow: it ran on the first {n_slow} targets (free) / {n_slow // 2} (cluttered)",
         "robotics-toolbox: one search from the zero pose (slimit=1) in free space; "
         "tol = 0.5 (tol/2)^2 as its residual is 0.5 |e|^2",
         "cluttered: six boxes around the base (scaled to the reach), bounds +-1.25 reach; "
-        "pfik's fcl checker costs about 0.15-0.2 ms per call, one call per iteration",
-        f"cluttered budgets: {', '.join(f'{b:g}' for b in BUDGETS_MS)} ms per target; the peers "
-        "restart from uniformly random poses until a free answer or the largest budget",
+        "pfik checks a whole batch of particles in one python-fcl call (and the start with the "
+        "first batch, the particles within tolerance first): checker_calls_per_target and "
+        "poses_per_checker_call",
+        f"cluttered budgets: {', '.join(f'{b:g}' for b in BUDGETS_MS)} ms of the thread's CPU "
+        "time per target, for every solver; the peers restart from uniformly random poses until "
+        "a free answer or the largest budget (mean_starts: solves per target, first included); "
+        f"the solvers take turns target by target, each {REPEATS} times with the same "
+        "randomness, the fastest run counting (other jobs share the machine)",
     ]
     free_table.write()
 
 
 if __name__ == "__main__":
-    main()
+    main(quick="--quick" in sys.argv)

@@ -1152,7 +1152,9 @@ def _result(scene: Scene, params: PlanParameters, reason: str, message: str,
     if best is None and tried:
         best = min(range(len(tried)), key=lambda i: (tried[i].final_distance, i))
     q = tried[best].configurations if best is not None else scene.initial[None, :].copy()
-    final = float(goal.distance(chain.end_effector(q[-1])))
+    # The trajectory's own figure: recomputing it for one pose can differ in the last bit.
+    final = (tried[best].final_distance if best is not None
+             else float(goal.distance(chain.end_effector(q[-1]))))
     best_distance = min([final] + [t.best_distance for t in tried])
     stuck = tried[best].stuck if best is not None and chosen is None else None
     if stuck is not None:

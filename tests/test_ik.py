@@ -133,12 +133,13 @@ def _same_state(a, b):
 
 @pytest.mark.parametrize("scheme", ["systematic", "stratified", "residual", "multinomial"])
 def test_same_seed_same_answer_global_state_untouched_every_scheme(scheme):
-    # ess_threshold=1 resamples every iteration, so filterpy is called.
+    # ess_threshold=1 resamples every iteration, so filterpy is called; without
+    # the fold the solve takes a few iterations, so it is called more than once.
     np.random.seed(2024)
     before = _global_state()
     runs = [
         solve_ik(ARM, (0.4, 1.6), obstacles=[BOX], tolerance=1e-6, rng=7, resampling=scheme,
-                 ess_threshold=1.0, history=True)
+                 ess_threshold=1.0, fold=None, history=True)
         for _ in range(2)
     ]
     assert _same_state(before, _global_state())
@@ -389,6 +390,8 @@ def test_history_records_each_iteration():
          "ess_threshold: expected a number in [0, 1], got 1.5"),
         (lambda: ParticleFilterIK(ARM, guided=-1),
          "guided: expected a number in [0, 1], got -1"),
+        (lambda: ParticleFilterIK(ARM, fold=-0.1),
+         "fold: expected a fraction of the reach >= 0, or None, got -0.1"),
         (lambda: ParticleFilterIK(ARM, damping=(0.5, 0.1)),
          "damping: expected a pair (low, high) with 0 < low <= high, got (0.5, 0.1)"),
         (lambda: ParticleFilterIK(ARM, checker=object()),
@@ -405,47 +408,149 @@ def test_bad_input_names_the_argument(call, message):
     assert str(err.value) == message
 
 
-def test_patience_re_spreads_a_stuck_cloud():
-    # Seed 1 drives the cloud under the square of the cluttered scene; without
-    # re-spreading it stays there, with it (the default) it gets out.
-    scene = pfik.load_scene("cluttered")
-    kw = dict(obstacles=scene.obstacles, bounds=scene.bounds)
-    stuck = ParticleFilterIK(scene.chain, patience=None, **kw).solve(
-        (-0.2, 1.16), initial=scene.initial, tolerance=1e-4, max_iterations=30, rng=1)
-    freed = ParticleFilterIK(scene.chain, **kw).solve(
-        (-0.2, 1.16), initial=scene.initial, tolerance=1e-4, max_iterations=30, rng=1, history=True)
-    assert not stuck.success and stuck.reason == "max_iterations"
-    assert freed.success
-    assert any(rec.mutated >= 25 // 2 for rec in freed.history)  # a re-spread happened
-    assert_free(scene.chain, scene.obstacles, scene.bounds, freed.configuration)
+@pytest.mark.parametrize("patience", [None, 3])
+def test_patience_re_spreads_a_stuck_cloud(patience):
+    # Updating again and again without moving the cloud is the limit of a
+    # stuck cloud: the best error cannot improve. After `patience` such
+    # iterations, mutate re-spreads the lighter half of the cloud.
+    pf = ParticleFilterIK(ARM, patience=patience, obstacles=[BOX], bounds=BOUNDS)
+    pf.initialise([1.2, 0.3, -0.3], rng=0)
+    for _ in range(4):  # the first finds a best, three more do not improve it
+        pf.update((0.4, 1.6))
+    zero = int((pf.weights == 0).sum())
+    before = pf.particles.copy()
+    replaced = pf.mutate()
+    moved = int(np.any(pf.particles != before, axis=1).sum())
+    if patience is None:
+        assert replaced == zero == moved
+    else:
+        assert replaced >= zero + pf.n_particles // 2 - 1  # re-spread (overlaps the zeros)
+        assert moved >= pf.n_particles // 2
+        assert np.all(pf.particles >= -np.pi) and np.all(pf.particles < np.pi)
+    res = pf.solve((0.4, 1.6), initial=[1.2, 0.3, -0.3], tolerance=1e-6, rng=0)
+    assert res.success
+    assert_free(ARM, [BOX], BOUNDS, res.configuration)
 
 
 class CountingChecker:
-    """Records the batch size of every collision query."""
+    """Records every configuration it is asked about, batch by batch."""
 
     def __init__(self, inner):
         self.inner, self.batches = inner, []
         self.bounds, self.obstacles = inner.bounds, inner.obstacles
 
     def in_collision(self, thetas):
-        self.batches.append(len(np.atleast_2d(thetas)))
+        self.batches.append(np.atleast_2d(np.array(thetas, dtype=float)))
         return self.inner.in_collision(thetas)
+
+    def asked(self, theta):
+        return any(np.any(np.all(b == np.asarray(theta), axis=1)) for b in self.batches)
 
 
 def test_a_returned_pose_is_not_checked_again_as_the_next_start():
     checker = CountingChecker(CollisionChecker(ARM, [BOX], BOUNDS))
     pf = ParticleFilterIK(ARM, checker=checker, n_particles=20)
-    first = pf.solve((0.4, 1.6), initial=[1.2, 0.3, -0.3], rng=0)
-    assert checker.batches[0] == 1  # the start is checked on its own
+    start = np.array([1.2, 0.3, -0.3])
+    first = pf.solve((0.4, 1.6), initial=start, rng=0)
     checker.batches.clear()
     # as the planner passes it back: the same pose, up to rounding
     again = first.configuration + (first.configuration * 0.0 + 1e-15)
     second = pf.solve((0.45, 1.6), initial=again, max_iterations=5, rng=0)
     assert second.success
-    assert 1 not in checker.batches
+    assert not checker.asked(again)
     checker.batches.clear()
-    pf.solve((0.45, 1.6), initial=[1.2, 0.3, -0.3], rng=0)  # a new start is checked
-    assert checker.batches[0] == 1
+    pf.solve((0.45, 1.6), initial=start, max_iterations=0, rng=0)  # a new start is checked
+    assert checker.asked(start)
+
+
+def test_the_start_is_checked_with_the_first_batch():
+    # Without the fold no particle gets within 1e-9 in one iteration, so the
+    # whole first batch is checked, the start with it, in one call.
+    checker = CountingChecker(CollisionChecker(ARM, [BOX], BOUNDS))
+    pf = ParticleFilterIK(ARM, checker=checker, fold=None)
+    start = np.array([1.2, 0.3, -0.3])
+    res = pf.solve((0.4, 1.6), initial=start, tolerance=1e-9, max_iterations=1, rng=0)
+    assert not res.success and res.iterations == 1
+    assert len(checker.batches) == 1
+    np.testing.assert_array_equal(checker.batches[0][0], start)
+    assert len(checker.batches[0]) > 1
+
+
+def test_start_within_tolerance_is_checked_before_any_iteration():
+    checker = CountingChecker(CollisionChecker(ARM, [BOX], BOUNDS))
+    pf = ParticleFilterIK(ARM, checker=checker)
+    start = np.array([1.2, 0.3, -0.3])
+    res = pf.solve(ARM.end_effector(start), initial=start, tolerance=1e-9, rng=0)
+    assert res.success and res.iterations == 0
+    assert len(checker.batches) == 1 and checker.batches[0].shape == (1, 3)
+
+
+def test_a_colliding_start_is_never_returned():
+    # The straight start runs through the block; the answer must not be it,
+    # whether the start is checked with the first batch or on its own.
+    block = [(1.2, -0.3), (1.5, -0.3), (1.5, 0.3), (1.2, 0.3)]
+    for history in (False, True):
+        res = solve_ik(ARM, (2.3, 0.5), obstacles=[block], bounds=BOUNDS, initial=np.zeros(3),
+                       rng=0, max_iterations=1, history=history)
+        if np.all(np.isfinite(res.configuration)):
+            assert np.any(res.configuration != 0.0)
+            assert_free(ARM, [block], BOUNDS, res.configuration)
+
+
+@pytest.mark.parametrize("chain", [ARM, SNAKE], ids=["3 links", "10 links"])
+def test_checking_fewer_particles_does_not_change_the_answer(chain):
+    # Without history, a solve checks the start with the first batch and the
+    # particles within tolerance first; with history it checks every particle.
+    # Both give the same answer.
+    s = chain.reach / 2.4
+    boxes = [(0.8, 0.45, 1.2, 1.2), (-1.2, 0.6, -0.6, 1.0), (0.4, -1.3, 1.0, -0.7),
+             (1.6, -0.6, 2.0, -0.12), (1.5, 0.15, 1.9, 0.5)]
+    obstacles = [np.array([(a, b), (c, b), (c, d), (a, d)]) * s for a, b, c, d in boxes]
+    bounds = (-3 * s, -3 * s, 3 * s, 3 * s)
+    checker = CollisionChecker(chain, obstacles, bounds)
+    poses = chain.sample(200, rng=6)
+    targets = chain.end_effector(poses[checker.is_free(poses)][:12])
+    pf = ParticleFilterIK(chain, checker=checker)
+    for i, t in enumerate(targets):
+        quick = pf.solve(t, tolerance=1e-5, rng=i)
+        full = pf.solve(t, tolerance=1e-5, rng=i, history=True)
+        np.testing.assert_array_equal(quick.configuration, full.configuration)
+        assert (quick.error, quick.iterations, quick.success) == (
+            full.error, full.iterations, full.success)
+        if quick.success:
+            assert_free(chain, obstacles, bounds, quick.configuration)
+
+
+def test_far_particles_fold_onto_the_target():
+    # From the straight (singular) start, one predict puts the folding
+    # particles exactly on a far target; damped least squares alone cannot.
+    target = (0.3, 1.5)
+    errors = {}
+    for fold in (0.2, None):
+        pf = ParticleFilterIK(ARM, guided=1.0, fold=fold)
+        pf.initialise(np.zeros(3), rng=0)
+        pf.predict(target)
+        pf.update(target)
+        errors[fold] = pf.errors.min()
+    assert errors[0.2] < 1e-12
+    assert errors[None] > 1e-3
+    res = solve_ik(ARM, target, tolerance=1e-9, rng=0)
+    assert res.success and res.iterations == 1
+
+
+@pytest.mark.parametrize("target", [(0.15, -0.1), (0.0, 0.3), (-0.35, 0.05)])
+def test_targets_near_the_base_fold_two_joints(target):
+    # From the straight arm no single joint brings the end-effector within
+    # 0.4 of the base (1.0 against 0.8 + 0.6): two joints fold at once.
+    pf = ParticleFilterIK(ARM, guided=1.0)
+    pf.initialise(np.zeros(3), rng=1)
+    pf.predict(target)
+    pf.update(target)
+    assert pf.errors.min() < 1e-12
+    np.testing.assert_allclose(ARM.end_effector(pf.particles[np.argmin(pf.errors)]), target,
+                               atol=1e-12)
+    res = solve_ik(ARM, target, tolerance=1e-9, rng=0)
+    assert res.success and res.iterations == 1
 
 
 def test_default_resampling_threshold_depends_on_the_proposal():

@@ -12,10 +12,12 @@ a notebook can step through them like a filterpy filter:
    first particle is the initial configuration itself, so a solve never
    ends farther from the target than where it started.
 2. :meth:`~ParticleFilterIK.predict` (exploration) -- every particle moves.
-   A fraction ``guided`` of them, chosen at random, swings its base joint
-   towards the target and takes a damped least-squares step (the paper's
-   "proximity to the target"); the others take a Gaussian random-walk step.
-   Angles are wrapped to ``[-pi, pi)`` and clipped to the joint limits.
+   A fraction ``guided`` of them, chosen at random, uses the paper's
+   "proximity to the target": far from it, a particle folds one joint so that
+   the end-effector is as far from the base as the target, then swings its
+   base joint towards it; nearer, it swings and takes a damped least-squares
+   step. The others take a Gaussian random-walk step. Angles are wrapped to
+   ``[-pi, pi)`` and clipped to the joint limits.
 3. :meth:`~ParticleFilterIK.update` (weight calculation) -- the weight is
    the proximity of the end-effector to the target times the feasibility
    factor ``fac()`` of section 4.1 (0 in collision, outside ``B`` or beyond
@@ -26,18 +28,21 @@ a notebook can step through them like a filterpy filter:
    fewer than three particles in four are guided; see ``ess_threshold``).
 5. :meth:`~ParticleFilterIK.mutate` -- zero-weight particles (infeasible,
    or negligible) are replaced by perturbed clones of heavy ones; when every
-   particle is infeasible the cloud is regenerated.
+   particle is infeasible the cloud is regenerated, and a stuck cloud is
+   partly re-spread.
 
 :meth:`~ParticleFilterIK.estimate` returns the best *feasible* particle seen
 so far -- never a weighted mean of angles, which could itself collide.
 :meth:`~ParticleFilterIK.solve` runs stages 2-5 until the end-effector is
-within ``tolerance`` of the target or ``max_iterations`` is reached.
+within ``tolerance`` of the target or ``max_iterations`` is reached; it stops
+right after the update that finds a feasible particle within ``tolerance``,
+since selecting and mutating a cloud that is not used again would be wasted.
 
 How the filter reaches tight tolerances
 ---------------------------------------
 A pure random walk of fixed width moves the end-effector by about
 ``sigma * reach`` per step and cannot settle closer than that, so the
-exploration adapts to the error in three ways (``guided=0, adaptive=False``
+exploration adapts to the error in four ways (``guided=0, adaptive=False``
 switches them all off and leaves the plain filter of the paper and of
 Courty & Arnaud):
 
@@ -59,6 +64,25 @@ Courty & Arnaud):
   the distance to correct. It is cheap because turning the base turns every
   joint-to-end-effector offset alike (one complex multiplication), and it
   cuts the iterations from the straight start from about five to three.
+* **Fold.** Where the linear model behind the damped least-squares step is
+  poor -- the end-effector more than ``fold * reach`` from the target, or a
+  step longer than 0.3 rad (near a singular pose, such as the straight
+  start) -- a guided particle instead turns one joint ``j``, drawn at random
+  from ``1 .. n-1``, so that the end-effector ends up exactly as far from the
+  base as the target, then swings, which puts it *on* the target. With the
+  joint ``j`` at ``p`` (seen from the base) and the end-effector at ``p + v``,
+  turning joint ``j`` by ``delta`` moves the end-effector to ``p + v e^{i
+  delta}``, and the law of cosines gives ``delta`` in closed form (two
+  solutions, elbow up and elbow down: the particle takes the smaller turn,
+  one particle in four the other, for variety). When the target's distance
+  is out of every folding particle's range (a target near the base, from the
+  straight arm), each folds two joints: a later one first sets the distance
+  from joint ``j`` to the end-effector so that joint ``j`` can reach. A
+  particle that cannot fold takes the damped least-squares step. Random
+  joints give the cloud many different exact solutions at once -- in
+  clutter, many chances that one of them is free, all checked in one batched
+  call. From the straight start every free-space target of
+  ``benchmarks/ik.py`` is reached in one iteration (three or four before).
 * **Adaptive width.** A random-walk particle with end-effector error ``e``
   uses width ``min(sigma, e / (2 ||J||_F))`` radians: the walk explores at
   the scale of its own error, so it keeps improving as the error shrinks.
@@ -67,9 +91,29 @@ The weights are a fitness recomputed every iteration (as in the paper),
 ``exp(-e^2 / (2 s^2))`` with ``s`` the smallest error among the feasible
 particles: the likelihood's width follows the error too, and a particle
 twice as far from the target as the best weighs ``exp(-3/2)`` times as much.
-Because the proposal is not the random walk alone, the weights are not corrected by the
-proposal density: the filter is used, as in the paper, as a stochastic
-search for a good pose, not to estimate a posterior.
+Because the proposal is not the random walk alone, the weights are not
+corrected by the proposal density: the filter is used, as in the paper, as a
+stochastic search for a good pose, not to estimate a posterior.
+
+Cheap collision checks
+----------------------
+The collision check is the dearest part of an iteration in clutter (about
+0.1-0.15 ms for one batched python-fcl call over 25 particles of a 3-link
+arm, much of it fixed cost), so the filter asks for it as little as it can:
+
+* a particle that already fails the joint limits or leaves ``B`` is not sent
+  to the checker (and ``B`` is left to a
+  :class:`pfik.collision.CollisionChecker` built with it, which tests it
+  exactly);
+* the start is checked in the same batch as the first iteration's particles;
+* inside :meth:`~ParticleFilterIK.solve` (without ``history``) the particles
+  within ``tolerance`` of the target are checked first: when one of them is
+  free the solve ends with this iteration, and the others, whose feasibility
+  can no longer change the answer, are not checked (they are marked
+  infeasible in ``feasible``).
+
+The answers are exactly those of checking every particle (with ``history``,
+every particle is checked, for the record).
 
 Preferring poses near the start
 -------------------------------
@@ -95,6 +139,7 @@ R. Labbe, *FilterPy* (``filterpy.monte_carlo`` resampling).
 from __future__ import annotations
 
 import contextlib
+import math
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import replace
@@ -116,11 +161,34 @@ FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 _TWO_PI = 2.0 * np.pi
-_TINY = float(np.finfo(float).tiny)
+# Fraction of the folding particles that take the larger of the two turns
+# (the other elbow): 1 in 4 gave the most solves within 2 ms in the cluttered
+# scene of benchmarks/ik.py (0 and 1/2 did slightly worse).
+_OTHER_ELBOW = 0.25
+# A damped least-squares step longer than this (radians, in norm) leaves the
+# range where its linear model holds (the second-order error of a step d is
+# about reach * d^2 / 2): such a particle folds instead, when it can. 0.3 and
+# 0.5 did alike in benchmarks/ik.py and in plans of the bundled scenes.
+_FOLD_STEP = 0.3
+
+
+def _as_vector(value: ArrayLike, name: str, n: int) -> FloatArray:
+    """``value`` as a new finite float array of shape ``(n,)``, or ``ValueError`` naming it.
+
+    A float array of the right shape (what the planner and the benchmarks
+    pass, thousands of times) skips the general validation: a finite sum
+    means finite entries (an overflowing sum of finite ones falls through to
+    :func:`pfik._validate.as_finite_array`, which accepts them).
+    """
+    if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
+        arr = value.copy()
+        if math.isfinite(float(arr.sum())):
+            return arr
+    return as_finite_array(value, name, (n,))
 
 
 def _check_target(target: ArrayLike, name: str = "target") -> FloatArray:
-    return as_finite_array(target, name, (2,))
+    return _as_vector(target, name, 2)
 
 
 class ParticleFilterIK:
@@ -176,11 +244,23 @@ class ParticleFilterIK:
     patience : int or None
         Iterations without a 1 % improvement of the best error after which
         :meth:`mutate` re-spreads the lighter half of the cloud (a way out of
-        a local minimum against an obstacle); ``None`` never does. Default 3.
+        a local minimum against an obstacle); it also does so at once after an
+        iteration that put particles on the target, every one of them
+        infeasible. ``None`` never re-spreads. Default 3.
     swing : bool
         Before its damped least-squares step, a guided particle turns its
         base joint so that the end-effector points at the target (see the
         module docstring). Default True.
+    fold : float or None
+        A guided particle whose end-effector is farther than ``fold * reach``
+        (scene units) from the target folds one random joint to the target's
+        distance from the base and swings onto it, instead of the damped
+        least-squares step (see the module docstring); ``None`` never folds,
+        nor does a filter with ``swing=False`` (the fold ends with the swing).
+        0.2 leaves the planner's stages (targets ``reach / 24`` apart, and
+        stages that lag a few targets behind) to the minimum-norm damped
+        least-squares motion: folding there (0.05) made plans in the ``gap``
+        scene stall early more often. Default 0.2.
     damping : (float, float)
         Range ``(low, high)`` of the factor ``c`` in the guided step's
         damping ``lambda^2 = c |e|^2``; each guided particle draws ``c``
@@ -200,7 +280,9 @@ class ParticleFilterIK:
         End-effector distance to the target of each particle at the last
         update, scene units (NaN before the first update).
     feasible : (N,) ndarray of bool
-        ``fac()`` of each particle at the last update.
+        ``fac()`` of each particle at the last update (after the last update
+        of a :meth:`solve` without ``history``, particles that were not
+        checked because the solve ended there are False).
 
     Examples
     --------
@@ -243,6 +325,7 @@ class ParticleFilterIK:
         damping: tuple[float, float] = (0.002, 0.2),
         patience: int | None = 3,
         swing: bool = True,
+        fold: float | None = 0.2,
         self_collision: bool = True,
     ) -> None:
         if not isinstance(chain, Chain):
@@ -272,6 +355,8 @@ class ParticleFilterIK:
             raise ValueError(f"damping: expected a pair (low, high) with 0 < low <= high, "
                              f"got {damping!r}")
         damping = (float(damp[0]), float(damp[1]))
+        if fold is not None and not (np.isfinite(fold) and fold >= 0):
+            raise ValueError(f"fold: expected a fraction of the reach >= 0, or None, got {fold!r}")
         if patience is not None and (
             isinstance(patience, bool) or not isinstance(patience, (int, np.integer))
             or patience < 1
@@ -288,6 +373,7 @@ class ParticleFilterIK:
         self.start_scale = start_scale
         self.patience = None if patience is None else int(patience)
         self.swing = bool(swing)
+        self.fold = None if fold is None else float(fold)
         self.bounds = None if bounds is None else as_finite_array(bounds, "bounds", (4,))
         if self.bounds is not None and not (
             self.bounds[0] < self.bounds[2] and self.bounds[1] < self.bounds[3]
@@ -310,6 +396,9 @@ class ParticleFilterIK:
             )
         self.checker = checker
         self.obstacles = polys if polys is not None else polygons_of(checker)
+        # pfik's own checker tests B exactly (each link's bounding box), so
+        # when it was built with these bounds the filter need not test them again.
+        self._checker_has_bounds = self.bounds is not None and _tests_bounds(checker, self.bounds)
         self._resampler = Resampler(resampling)
 
         # Fixed pieces of the forward kinematics, kept here to skip validation
@@ -323,6 +412,10 @@ class ParticleFilterIK:
         self._damping_ratio = damping[1] / damping[0]
         # Keeps the 2x2 system invertible when a particle sits on the target.
         self._lambda_floor = 1e-18 * self._reach**2
+        # Floor of the likelihood's squared width (scene units^2), far below
+        # rounding: keeps -e^2 / 2s^2 finite when a particle sits exactly on
+        # the target (which folding particles do).
+        self._s2_floor = (1e-30 * self._reach) ** 2
         self._kappa = 0.0 if np.isinf(start_scale) else 1.0 / start_scale**2
 
         # State (filterpy style: public arrays a notebook can look at).
@@ -345,10 +438,29 @@ class ParticleFilterIK:
         self._best_distance = np.inf
         self._failures = 0
         self._stall = 0
+        self._blocked = False
         self._respreads = 0
         self._last_free: FloatArray | None = None
-        self._all_feasible = np.ones(n, dtype=bool)
-        self._all_feasible.setflags(write=False)
+        # The start, while it waits to be checked with the first batch (solve only).
+        self._pending_start: tuple[FloatArray, complex] | None = None
+        # Inside solve: the start may join the first batch of checks, and
+        # without history the particles within tolerance are checked first.
+        self._in_solve = False
+        self._stop_early = False
+        self._row0_is_start = False
+        self._best_ee = complex("nan")
+        self._fresh = self._fresh_state()
+
+    def _fresh_state(self) -> tuple[FloatArray, FloatArray, NDArray[np.bool_],
+                                    NDArray[np.bool_], FloatArray]:
+        """Weights, errors, feasibility, guided mask and widths of a new cloud (read-only)."""
+        n = self.n_particles
+        fresh = (np.full(n, 1.0 / n), np.full(n, np.nan), np.ones(n, dtype=bool),
+                 np.zeros(n, dtype=bool), np.full(n, self.sigma))
+        for arr in fresh:
+            arr.setflags(write=False)
+        self._all_feasible = fresh[2]
+        return fresh
 
     def __repr__(self) -> str:
         return (
@@ -370,7 +482,8 @@ class ParticleFilterIK:
         cz = z.cumsum(axis=1)
         r = cz[:, -1:] - cz
         r += z  # r_j = sum of z_k for k >= j, kept contiguous
-        return cz[:, -1] + self._base_c, r
+        ee = cz[:, -1]
+        return (ee + self._base_c if self._base_c else ee), r
 
     def _kinematics(self) -> tuple[ComplexArray, ComplexArray]:
         if self._kin is None:
@@ -386,15 +499,13 @@ class ParticleFilterIK:
             np.clip(theta, self._limits[:, 0], self._limits[:, 1], out=theta)
         return theta
 
-    def _fac(self, theta: FloatArray, ee: ComplexArray, r: ComplexArray) -> NDArray[np.bool_] | None:
-        """Feasibility factor of section 4.1 for every particle; None means all 1."""
-        if self._limits is None and self.bounds is None and self.checker is None:
-            return None
+    def _within(self, theta: FloatArray, ee: ComplexArray, r: ComplexArray) -> NDArray[np.bool_]:
+        """The cheap factors of ``fac()``: within the joint limits, and inside ``B``."""
         ok = np.ones(theta.shape[0], dtype=bool)
         if self._limits is not None:
             w = (theta + np.pi) % _TWO_PI - np.pi
             ok &= np.all((w >= self._limits[:, 0]) & (w <= self._limits[:, 1]), axis=1)
-        if self.bounds is not None:
+        if self.bounds is not None and not self._checker_has_bounds:
             # Links are convex (segments or rectangles): they stay in the box B
             # when all their corners do, and a corner is at most thickness / 2
             # from a joint. Joint j sits at ee - r_j.
@@ -406,9 +517,64 @@ class ParticleFilterIK:
                 & (joints.imag >= b[1] + h) & (joints.imag <= b[3] - h),
                 axis=1,
             )
+        return ok
+
+    def _collides(self, theta: FloatArray) -> NDArray[np.bool_]:
+        return np.asarray(self.checker.in_collision(theta), dtype=bool)  # type: ignore[union-attr]
+
+    @property
+    def _free_space(self) -> bool:
+        """No limits, no ``B``, no checker: every particle is feasible (``fac() = 1``)."""
+        return self._limits is None and self.bounds is None and self.checker is None
+
+    def _fac(self, theta: FloatArray, ee: ComplexArray, r: ComplexArray) -> NDArray[np.bool_] | None:
+        """Feasibility factor of section 4.1 for every particle; None means all 1."""
+        if self._free_space:
+            return None
+        ok = self._within(theta, ee, r)
         if self.checker is not None and ok.any():
+            # Only the poses that passed the cheap tests go to the checker.
             idx = np.flatnonzero(ok)
-            ok[idx] = ~np.asarray(self.checker.in_collision(theta[idx]), dtype=bool)
+            ok[idx] = ~self._collides(theta[idx])
+        return ok
+
+    def _fac_in_solve(self, ee: ComplexArray, r: ComplexArray, err: FloatArray) -> NDArray[np.bool_]:
+        """``fac()`` of the cloud inside :meth:`solve`, with as few checker calls as possible.
+
+        The start, when it waits to be checked, goes in the same batch as the
+        particles. With ``_stop_early`` the particles within tolerance go
+        first: if one of them is free, this iteration ends the solve and the
+        other particles cannot change the answer (the estimate is then the
+        free one within tolerance nearest the start), so they are not checked
+        and stay marked infeasible. Otherwise the rest are checked, in one
+        more call.
+        """
+        theta = self.particles
+        ok = self._within(theta, ee, r)
+        start, self._pending_start = self._pending_start, None
+        if self.checker is None:
+            return ok
+        if self._stop_early:
+            first = ok & (err <= self.tolerance)
+            if first.any():
+                idx = np.flatnonzero(first)
+                free = ~self._collides(theta[idx])
+                if free.any():
+                    # A free pose within tolerance beats the start (which is
+                    # not within tolerance, or it would not be pending).
+                    ok[:] = False
+                    ok[idx] = free
+                    return ok
+                ok[idx] = False  # checked: in collision
+        idx = np.flatnonzero(ok)
+        if start is None:
+            if idx.size:
+                ok[idx] = ~self._collides(theta[idx])
+            return ok
+        hit = self._collides(np.concatenate((start[0][None, :], theta[idx])))
+        ok[idx] = ~hit[1:]
+        if not hit[0]:
+            self._set_start_best(*start)
         return ok
 
     # -- stage 1 --------------------------------------------------------------
@@ -434,16 +600,18 @@ class ParticleFilterIK:
         self.initial = theta0
         cloud = theta0 + self.sigma * gen.standard_normal((self.n_particles, theta0.size))
         self.particles = self._project(cloud)
-        first = _wrap_exact(theta0)
+        inside = bool(((theta0 >= -np.pi) & (theta0 < np.pi)).all())
+        first = theta0 if inside else _wrap_exact(theta0)
         if self._limits is not None:
             first = np.clip(first, self._limits[:, 0], self._limits[:, 1])
         self.particles[0] = first  # the start itself, bit for bit when in range
-        n = self.n_particles
-        self.weights = np.full(n, 1.0 / n)
-        self.errors = np.full(n, np.nan)
-        self.feasible = np.ones(n, dtype=bool)
-        self.guided_mask = np.zeros(n, dtype=bool)
-        self.step_sigma = np.full(n, self.sigma)
+        # Then the cloud's kinematics give the start's too (_consider_initial).
+        self._row0_is_start = first is theta0 or bool(np.array_equal(first, theta0))
+        # The fresh state, shared read-only arrays (the stages replace them,
+        # never write into them).
+        if self._fresh[0].size != self.n_particles or self._fresh[4][0] != self.sigma:
+            self._fresh = self._fresh_state()
+        self.weights, self.errors, self.feasible, self.guided_mask, self.step_sigma = self._fresh
         self.last_indexes = None
         self._kin = None
         self._best = None
@@ -451,18 +619,23 @@ class ParticleFilterIK:
         self._best_distance = np.inf
         self._failures = 0
         self._stall = 0
+        self._blocked = False
         self._respreads = 0
 
     # -- stage 2 --------------------------------------------------------------
     def predict(self, target: ArrayLike | None = None) -> None:
         """Stage 2 (exploration): move every particle.
 
-        A particle is *guided* with probability ``guided``: it turns its base
-        joint to point the end-effector at ``target`` (when ``swing``), then
-        takes the damped least-squares step ``J^T (J J^T + lambda^2 I)^-1 e`` towards
-        ``target``, with ``lambda^2 = c |e|^2`` and ``c`` drawn per particle
-        log-uniformly in ``damping`` (so clones of one particle try different
-        step lengths). The others take a Gaussian random-walk step of width
+        A particle is *guided* with probability ``guided``. When its
+        end-effector is farther than ``fold * reach`` from ``target``, it turns
+        a random joint (not the base) so that the end-effector is as far from
+        the base as the target and then turns the base onto the target, when
+        that joint's range allows. Otherwise it turns its base joint to point
+        the end-effector at ``target`` (when ``swing``), then takes the damped
+        least-squares step ``J^T (J J^T + lambda^2 I)^-1 e`` towards ``target``,
+        with ``lambda^2 = c |e|^2`` and ``c`` drawn per particle log-uniformly
+        in ``damping`` (so clones of one particle try different step
+        lengths). The others take a Gaussian random-walk step of width
         ``min(sigma, |e| / (2 ||J||_F))`` radians when ``adaptive``
         (``sigma`` otherwise). Angles are wrapped to ``[-pi, pi)`` and clipped
         into the joint limits.
@@ -484,7 +657,8 @@ class ParticleFilterIK:
     def _predict(self) -> None:
         theta = self.particles
         n = theta.shape[0]
-        noise = self.rng.standard_normal(theta.shape)
+        rng = self.rng
+        noise = rng.standard_normal(theta.shape)
         if self.target is None:
             self.guided_mask = np.zeros(n, dtype=bool)
             self.step_sigma = np.full(n, self.sigma)
@@ -504,40 +678,149 @@ class ParticleFilterIK:
         else:
             sig = np.full(n, self.sigma)
         step = noise * sig[:, None]
-        guided = self.rng.random(n) < self.guided
+        # One draw for the four per-particle choices: guided or not, the
+        # damping factor c, and the joint and elbow of a folding particle.
+        u = rng.random((4, n))
+        guided = u[0] < self.guided
         if guided.any():
-            reach_to_target = abs(to_target)
-            turn = None
-            if self.swing and reach_to_target > 1e-12 * self._reach:
-                # Turn the base so the end-effector points at the target: the
-                # closest pose at the same distance from the base. Turning the
-                # base turns every offset r_j alike, a complex rotation.
-                u = to_target * rel.conj()
-                rot = u / (np.abs(u) + 1e-300)
-                turn = np.angle(u)
-                r = r * rot[:, None]
-                radius = np.abs(rel)
-                err = to_target * (1.0 - radius / reach_to_target)
-                e2 = (reach_to_target - radius) ** 2
-            else:
-                e2 = e * e
-            # Damped least squares, lambda^2 = c |e|^2. With complex e,
-            # J J^T e = (s1 / 2) e - (s2 / 2) conj(e), so solving
-            # (J J^T + lambda^2) y = e means alpha y - beta conj(y) = e:
-            c = self._damping[0] * self._damping_ratio ** self.rng.random(n)
-            alpha = 0.5 * s1 + c * e2 + self._lambda_floor
-            beta = 0.5 * np.einsum("ij,ij->i", r, r)
-            y = (alpha * err + beta * err.conj()) / (alpha * alpha - np.abs(beta) ** 2)
-            dls = (r.conj() * y[:, None]).imag  # J^T y
-            if turn is not None:
-                dls[:, 0] += turn
-            step[guided] = dls[guided]
+            # Fold where the linear model behind the damped least-squares step
+            # is poor: far from the target, or where the step itself is long
+            # (near a singular pose). Folding needs a joint after the base, and
+            # the swing that completes it.
+            folds = self.fold is not None and self.swing and theta.shape[1] > 1
+            rest = guided  # the guided particles still without a step
+            tried = None  # the ones that tried to fold (with a joint that could not)
+            if folds:
+                far = guided & (e > self.fold * self._reach)  # type: ignore[operator]
+                if far.any():
+                    rows, folded = self._fold(np.flatnonzero(far), u[2], u[3], rel, r, to_target)
+                    step[rows] = folded
+                    rest = guided.copy()
+                    rest[rows] = False
+                    tried = far
+            if rest.any():
+                dls, size2 = self._dls(rel, r, err, e, s1, u[1], to_target)
+                step[rest] = dls[rest]
+                if folds:
+                    long = rest & (size2 > _FOLD_STEP**2)
+                    if tried is not None:
+                        long &= ~tried
+                    if long.any():
+                        rows, folded = self._fold(
+                            np.flatnonzero(long), u[2], u[3], rel, r, to_target)
+                        step[rows] = folded
             sig[guided] = 0.0
         self.guided_mask = guided
         self.step_sigma = sig
         theta = theta + step
         self.particles = self._project(theta)
         self._kin = None
+
+    def _fold(
+        self,
+        rows: NDArray[np.intp],
+        u: FloatArray,
+        u_elbow: FloatArray,
+        rel: ComplexArray,
+        r: ComplexArray,
+        to_target: complex,
+    ) -> tuple[NDArray[np.intp], FloatArray]:
+        """Fold-and-swing steps of the particles ``rows`` (those whose distance allows it).
+
+        Particle ``i`` turns joint ``j = 1 + floor(u_i (n - 1))`` so that the
+        end-effector is as far from the base as the target (:func:`_turn_to`),
+        then the base turns the end-effector onto the target. When the target's
+        distance is out of range for every particle's joint (typically a
+        target near the base, from the straight arm), each uses two joints:
+        a later joint ``j2`` first sets the distance from joint ``j`` to the
+        end-effector to the middle of the range that makes the target's
+        distance possible, then joint ``j`` folds as before. One particle in
+        four takes the other elbow (the larger turn) at each fold. Particles
+        neither can help are left out.
+
+        Returns
+        -------
+        rows : (k,) ndarray of int
+            The particles that fold.
+        steps : (k, n) ndarray
+            Their joint-angle steps, radians.
+        """
+        m = r.shape[1]
+        k = np.arange(rows.size)
+        rho2 = abs(to_target) ** 2
+        pos = u[rows] * (m - 1)
+        j = 1 + pos.astype(np.intp)
+        other = np.where(u_elbow[rows] < _OTHER_ELBOW, -1.0, 1.0)  # -1: the other elbow
+        x0 = rel[rows]  # base -> end-effector
+        steps = np.zeros((rows.size, m))
+        delta, ok, x = _turn_to(x0, r[rows, j], rho2, other)
+        if m > 2 and not ok.any():
+            # Two joints: the pivot j1 and a later j2 that first sets the
+            # pivot's distance d to the end-effector. The pivot can then give
+            # any distance in [| |p| - d |, |p| + d] (p: base -> pivot), and
+            # j2 any d in [| |y - w| - |w| |, |y - w| + |w|] (y: pivot ->
+            # end-effector, w: joint j2 -> end-effector): d is the middle of
+            # the overlap of what is needed and what j2 can give.
+            j = np.minimum(j, m - 2)
+            j2 = j + 1 + ((pos % 1.0) * (m - 1 - j)).astype(np.intp)
+            y, w = r[rows, j], r[rows, j2]
+            ap, aw, ayw = np.abs(x0 - y), np.abs(w), np.abs(y - w)
+            rho = math.sqrt(rho2)
+            lo = np.maximum(np.abs(ap - rho), np.abs(ayw - aw))
+            hi = np.minimum(ap + rho, ayw + aw)
+            d = 0.5 * (lo + hi)
+            delta2, ok2, y2 = _turn_to(y, w, d * d, other)
+            steps[k, j2] = delta2
+            delta, ok, x = _turn_to(x0 - y + y2, y2, rho2, other)
+            ok &= ok2 & (lo <= hi)
+        steps[k, j] = delta
+        # The swing onto the target.
+        turn = to_target * x.conj()
+        steps[:, 0] += np.arctan2(turn.imag, turn.real)
+        return rows[ok], steps[ok]
+
+    def _dls(
+        self,
+        rel: ComplexArray,
+        r: ComplexArray,
+        err: ComplexArray,
+        e: FloatArray,
+        s1: FloatArray,
+        u: FloatArray,
+        to_target: complex,
+    ) -> tuple[FloatArray, FloatArray]:
+        """Swing and damped least-squares steps ``(N, n)`` of every particle, radians.
+
+        Also returns the squared norm ``(N,)`` of each damped least-squares
+        part (the swing left out: it is exact, not linearised), radians^2.
+        """
+        reach_to_target = abs(to_target)
+        turn = None
+        if self.swing and reach_to_target > 1e-12 * self._reach:
+            # Turn the base so the end-effector points at the target: the
+            # closest pose at the same distance from the base. Turning the
+            # base turns every offset r_j alike, a complex rotation.
+            w = to_target * rel.conj()
+            rot = w / (np.abs(w) + 1e-300)
+            turn = np.arctan2(w.imag, w.real)
+            r = r * rot[:, None]
+            radius = np.abs(rel)
+            err = to_target * (1.0 - radius / reach_to_target)
+            e2 = (reach_to_target - radius) ** 2
+        else:
+            e2 = e * e
+        # Damped least squares, lambda^2 = c |e|^2. With complex e,
+        # J J^T e = (s1 / 2) e - (s2 / 2) conj(e), so solving
+        # (J J^T + lambda^2) y = e means alpha y - beta conj(y) = e:
+        c = self._damping[0] * self._damping_ratio**u
+        alpha = 0.5 * s1 + c * e2 + self._lambda_floor
+        beta = 0.5 * np.einsum("ij,ij->i", r, r)
+        y = (alpha * err + beta * err.conj()) / (alpha * alpha - np.abs(beta) ** 2)
+        dls = (r.conj() * y[:, None]).imag  # J^T y
+        size2 = np.einsum("ij,ij->i", dls, dls)
+        if turn is not None:
+            dls[:, 0] += turn
+        return dls, size2
 
     # -- stage 3 --------------------------------------------------------------
     def update(self, target: ArrayLike) -> None:
@@ -563,22 +846,25 @@ class ParticleFilterIK:
     def _update(self) -> None:
         ee, r = self._kinematics()
         err = np.abs(ee - self._target_c)
-        e2 = err * err
-        ok = self._fac(self.particles, ee, r)
         self.errors = err
-        if ok is None:
+        if self._free_space:
+            ok = None
             self.feasible = self._all_feasible  # shared, never written in place
-            s2 = float(e2.min())
+            s = float(err.min())
         else:
+            ok = (
+                self._fac_in_solve(ee, r, err) if self._in_solve
+                else self._fac(self.particles, ee, r)
+            )
             self.feasible = ok
             if not ok.any():
                 self.weights = np.zeros(err.shape)
                 self._stall += 1
                 return
-            s2 = float(e2[ok].min())
+            s = float(err[ok].min())
         # Width of the likelihood: the best feasible particle's error. Strong
         # selection, and it shrinks as the cloud closes in on the target.
-        logw = e2 * (-0.5 / max(s2, _TINY))
+        logw = (err * err) * (-0.5 / max(s * s, self._s2_floor))
         if self._kappa > 0:
             logw += self._kappa * np.cos(self.particles - self.initial).sum(axis=1)
         if ok is not None:
@@ -587,47 +873,71 @@ class ParticleFilterIK:
         w /= w.sum()
         self.weights = w
         before = self._best_error
-        self._remember_best(err, ok)
+        self._remember_best(err, ee, ok)
         self._stall = 0 if self._best_error < 0.99 * before else self._stall + 1
+        if ok is not None:
+            # Particles on the target, every one of them in collision: the
+            # target is reachable, but not from this part of the joint space.
+            tol = self.tolerance
+            self._blocked = self._best_error > tol and bool((err <= tol).any())
 
-    def _remember_best(self, err: FloatArray, ok: NDArray[np.bool_] | None) -> None:
+    def _remember_best(self, err: FloatArray, ee: ComplexArray, ok: NDArray[np.bool_] | None) -> None:
         # Within tolerance, the candidate nearest the start wins; otherwise the
         # smallest error does. A pose within tolerance beats any that is not.
         cand = err if ok is None else np.where(ok, err, np.inf)
         i = int(cand.argmin())
+        best = float(cand[i])
         tol = self.tolerance
-        if cand[i] <= tol:
+        if best <= tol:
             inside = np.flatnonzero(cand <= tol)
             delta = (self.particles[inside] - self.initial + np.pi) % _TWO_PI - np.pi
             dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
             k = int(np.argmin(dist))
             if self._best_error > tol or dist[k] < self._best_distance:
-                self._set_best(int(inside[k]), float(err[inside[k]]), float(dist[k]))
-        elif cand[i] < self._best_error:
-            self._set_best(i, float(err[i]), np.inf)
+                j = int(inside[k])
+                self._set_best(self.particles[j], float(err[j]), complex(ee[j]), float(dist[k]))
+        elif best < self._best_error:
+            self._set_best(self.particles[i], best, complex(ee[i]), np.inf)
 
-    def _set_best(self, i: int, err: float, dist: float) -> None:
-        self._best = self.particles[i].copy()
+    def _set_best(self, theta: FloatArray, err: float, ee: complex, dist: float) -> None:
+        self._best = theta.copy()
         self._best_error = err
+        self._best_ee = ee
         self._best_distance = dist
 
-    def _consider_initial(self) -> None:
-        """Make the start a candidate estimate, if it is feasible (solve only)."""
-        theta0 = self.initial[None, :]
-        ee, r = self._forward(theta0)
-        if self._last_free is not None and np.all(
-            np.abs((self.initial - self._last_free + np.pi) % _TWO_PI - np.pi) <= 1e-12
-        ):
+    def _set_start_best(self, theta0: FloatArray, ee: complex) -> None:
+        self._set_best(theta0, abs(ee - self._target_c), ee, 0.0)
+
+    def _consider_initial(self, defer: bool = False) -> None:
+        """Make the start a candidate estimate, if it is feasible (solve only).
+
+        With ``defer``, a start that is not within tolerance and needs the
+        checker is checked with the first iteration's particles instead, in
+        the same batch (see :meth:`_fac_in_solve`).
+        """
+        theta0 = self.initial
+        if self._row0_is_start:
+            ee_all, r_all = self._kinematics()  # the first predict needs them too
+            ee, r = ee_all[:1], r_all[:1]
+        else:
+            ee, r = self._forward(theta0[None])
+        ee0 = complex(ee[0])
+        if self._free_space or (self._last_free is not None and np.all(
+            np.abs((theta0 - self._last_free + np.pi) % _TWO_PI - np.pi) <= 1e-12
+        )):
             # The planner starts each stage where the last one ended: a pose
             # this filter returned (up to rounding, 1e-12 rad, far inside the
             # checkers' contact band) is known to be free: skip the checker.
-            ok = None
-        else:
-            ok = self._fac(theta0, ee, r)
-        if ok is None or ok[0]:
-            self._best = self.initial.copy()
-            self._best_error = float(np.abs(ee[0] - self._target_c))
-            self._best_distance = 0.0
+            self._set_start_best(theta0, ee0)
+            return
+        if not self._within(theta0[None], ee, r)[0]:
+            return
+        if self.checker is None:
+            self._set_start_best(theta0, ee0)
+        elif defer and abs(ee0 - self._target_c) > self.tolerance:
+            self._pending_start = (theta0, ee0)
+        elif not self._collides(theta0[None])[0]:
+            self._set_start_best(theta0, ee0)
 
     # -- stage 4 --------------------------------------------------------------
     def resample(self) -> bool:
@@ -678,11 +988,14 @@ class ParticleFilterIK:
         over the joint ranges.
 
         When the best error has not improved by 1 % for ``patience``
-        iterations (the cloud is stuck, typically against an obstacle), the
-        lighter half of the cloud is re-spread: half of it around the best
-        pose with a width that grows fourfold at each re-spread, half
-        uniformly over the joint ranges, so the guided steps can descend from
-        new starting points.
+        iterations (the cloud is stuck, typically against an obstacle), or
+        when the last update found particles on the target but every one of
+        them infeasible (the target is reachable, just not from this part of
+        the joint space), the lighter half of the cloud is re-spread: half of
+        it around the best pose with a width that grows fourfold at each
+        re-spread (pi at once after such a blocked iteration), half uniformly
+        over the joint ranges, so the guided steps can descend -- and the far
+        ones fold -- from new starting points.
 
         Returns
         -------
@@ -690,7 +1003,9 @@ class ParticleFilterIK:
             How many particles were replaced.
         """
         replaced = self._replace_zero_weights()
-        if self.patience is not None and self._stall >= self.patience and replaced < self.n_particles:
+        if self.patience is not None and (self._stall >= self.patience or self._blocked) and (
+            replaced < self.n_particles
+        ):
             replaced += self._respread()
         return replaced
 
@@ -740,7 +1055,9 @@ class ParticleFilterIK:
         if idx.size == 0:
             return 0
         self._respreads += 1
-        width = min(self.sigma * 4.0**self._respreads, np.pi)
+        # Blocked: the poses near the cloud just reached the target in
+        # collision, so the clones spread over the whole circle at once.
+        width = np.pi if self._blocked else min(self.sigma * 4.0**self._respreads, np.pi)
         centre = self._best if self._best is not None else self.initial
         half = idx.size // 2
         fresh = np.empty((idx.size, m))
@@ -758,6 +1075,7 @@ class ParticleFilterIK:
         self.feasible[idx] = False  # not yet verified
         self._kin = None
         self._stall = 0
+        self._blocked = False
         return int(idx.size)
 
     # -- estimate ---------------------------------------------------------------
@@ -825,7 +1143,7 @@ class ParticleFilterIK:
         t0 = time.perf_counter()
         tgt = _check_target(target)
         tolerance = float(tolerance)
-        if not (np.isfinite(tolerance) and tolerance > 0):
+        if not (math.isfinite(tolerance) and tolerance > 0):
             raise ValueError(f"tolerance: expected a distance > 0 in scene units, got {tolerance!r}")
         if isinstance(max_iterations, bool) or not isinstance(
             max_iterations, (int, np.integer)
@@ -834,21 +1152,26 @@ class ParticleFilterIK:
         theta0 = (
             np.zeros(self.chain.n_links)
             if initial is None
-            else as_finite_array(initial, "initial", (self.chain.n_links,))
+            else _as_vector(initial, "initial", self.chain.n_links)
         )
         gen = as_generator(rng)
         self.tolerance = tolerance
         records: list[IterationRecord] | None = [] if history else None
         iterations = 0
         with contextlib.ExitStack() as stack:
-            if self._resampler._session is None:
-                stack.enter_context(self._resampler.session(gen))
-            else:  # a batch shares one session; this solve seeds it afresh
-                self._resampler.reseed(gen)
-            # (the session saves numpy's global state only if filterpy is called)
+            if self.ess_threshold > 0:
+                # filterpy draws from numpy's global state: seed it from gen
+                # (the session saves and restores it only if filterpy is called).
+                if self._resampler._session is None:
+                    stack.enter_context(self._resampler.session(gen))
+                else:  # a batch shares one session; this solve seeds it afresh
+                    self._resampler.reseed(gen)
+            self._in_solve = True
+            self._stop_early = records is None
+            stack.callback(self._leave_solve)
             self._set_target(tgt)
             self._initialise(theta0, gen)
-            self._consider_initial()
+            self._consider_initial(defer=records is None and max_iterations > 0)
             if records is not None:
                 records.append(self._record(0))
             while self._best_error > tolerance and iterations < max_iterations:
@@ -857,6 +1180,12 @@ class ParticleFilterIK:
                 self._update()
                 # Record the weighted cloud, before selection changes it.
                 rec = self._record(iterations) if records is not None else None
+                if self._best_error <= tolerance:
+                    # Done: selecting and mutating a cloud that is not used
+                    # again would be wasted work.
+                    if rec is not None and records is not None:
+                        records.append(rec)
+                    break
                 resampled = self.resample()
                 mutated = self.mutate()
                 if rec is not None and records is not None:
@@ -866,11 +1195,11 @@ class ParticleFilterIK:
                     )
         best, err = self.estimate()
         success = err <= tolerance
-        self._last_free = best.copy() if self._best is not None else None
         if self._best is not None:
-            ee_c = self._forward(best[None])[0][0]
-            ee = np.array([ee_c.real, ee_c.imag])
+            self._last_free = best.copy()
+            ee = np.array([self._best_ee.real, self._best_ee.imag])
         else:
+            self._last_free = None
             ee = np.full(2, np.nan)
         return IKResult(
             configuration=best,
@@ -883,6 +1212,11 @@ class ParticleFilterIK:
             target=tgt,
             history=records,
         )
+
+    def _leave_solve(self) -> None:
+        self._in_solve = False
+        self._stop_early = False
+        self._pending_start = None
 
     @contextlib.contextmanager
     def session(self) -> Iterator[ParticleFilterIK]:
@@ -979,6 +1313,46 @@ class ParticleFilterIK:
 
 
 
+def _turn_to(
+    x: ComplexArray, v: ComplexArray, d2: float | FloatArray, other: FloatArray
+) -> tuple[FloatArray, NDArray[np.bool_], ComplexArray]:
+    """Turn a joint so that a point lies at distance ``sqrt(d2)`` from a pivot (law of cosines).
+
+    The point is ``x`` from the pivot and ``v`` from the joint, so the joint
+    is at ``p = x - v``; turning the joint by ``delta`` moves the point to
+    ``p + v e^{i delta}``, whose squared distance is ``|p|^2 + |v|^2 + 2 |p v|
+    cos(psi + delta)`` with ``psi = arg(conj(p) v)``. Since ``|x|^2 = |p|^2 +
+    |v|^2 + 2 Re(conj(p) v)``, it equals ``d2`` when ``cos(psi + delta) = k``,
+    ``k = (Re(conj(p) v) + (d2 - |x|^2) / 2) / |p v|``. Of the two turns
+    ``+-acos(k) - psi`` the smaller is ``copysign(acos(k), psi) - psi``, within
+    ``[-pi, pi]``; where ``other`` is -1 (not 1), the other one, within
+    ``[-2 pi, 2 pi]`` (the filter wraps the angles it steps to).
+
+    Returns
+    -------
+    delta : ndarray
+        The turns, radians.
+    ok : ndarray of bool
+        Where ``|k| <= 1``: the distance is within the joint's range.
+    x : ndarray
+        The point after the turn, seen from the pivot.
+    """
+    pv = (x - v).conj() * v
+    ax = np.abs(x)
+    k = (pv.real + 0.5 * (d2 - ax * ax)) / (np.abs(pv) + 1e-300)
+    ok = np.abs(k) <= 1.0
+    psi = np.arctan2(pv.imag, pv.real)
+    delta = np.copysign(np.arccos(np.maximum(np.minimum(k, 1.0), -1.0)), psi) * other - psi
+    return delta, ok, x + v * (np.exp(1j * delta) - 1.0)
+
+def _tests_bounds(checker: object, bounds: FloatArray) -> bool:
+    """Whether ``checker`` is a :class:`pfik.collision.CollisionChecker` that tests ``bounds``."""
+    from pfik.collision import CollisionChecker
+
+    b = _bounds_of(checker) if isinstance(checker, CollisionChecker) else None
+    return b is not None and bool(np.array_equal(b, bounds))
+
+
 def _bounds_of(checker: object) -> FloatArray | None:
     """The environment B a checker was built with, when it tells."""
     b = getattr(checker, "bounds", None)
@@ -995,8 +1369,11 @@ def _wrap_exact(theta: FloatArray) -> FloatArray:
     """Wrap to [-pi, pi), leaving angles already in range bit for bit as they are.
 
     The planner hands poses back in as the next start, and compares them.
+    Always a new array.
     """
     inside = (theta >= -np.pi) & (theta < np.pi)
+    if inside.all():
+        return theta.copy()
     return np.where(inside, theta, wrap_angles(theta))
 
 

@@ -132,7 +132,8 @@ def solve_ik(
     **filter_kwargs
         Passed to :class:`~pfik.ik.particle_filter.ParticleFilterIK`
         (``n_particles``, ``sigma``, ``resampling``, ``ess_threshold``,
-        ``guided``, ``adaptive``, ``start_scale``, ``self_collision``).
+        ``guided``, ``adaptive``, ``start_scale``, ``damping``, ``patience``,
+        ``swing``, ``fold``, ``self_collision``).
 
     Returns
     -------
