@@ -20,6 +20,8 @@ Contact counts as collision everywhere in pfik: a link that touches an obstacle
 
 from __future__ import annotations
 
+import itertools
+
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -214,7 +216,8 @@ class Scene:
         The kinematic chain; its base must lie in ``B`` and outside every obstacle.
     initial : (n,) array_like, optional
         Initial configuration ``R_0`` in radians; default all zeros. Must be free:
-        no link touches an obstacle or leaves ``B``.
+        no link touches an obstacle, another link (but its neighbours) or leaves
+        ``B``.
     name, description : str, optional
         Identification for the bundled examples and reports.
     expected : Expected, optional
@@ -320,6 +323,24 @@ class Scene:
                     return i, j
         return None
 
+    def self_contact(self, theta: ArrayLike) -> tuple[int, int] | None:
+        """First pair ``(i, j)`` of non-adjacent links that touch at ``theta``, else ``None``.
+
+        Adjacent links share a joint and never count. Exact (shapely), for one
+        configuration.
+
+        Examples
+        --------
+        >>> scene = Scene((-3, -3, 3, 3), [], Goal((2.0, 0.0), 0.1), Chain([1.0, 0.5, 1.0]))
+        >>> scene.self_contact([0.0, 1.0, 3.0]), scene.self_contact([0.0, 1.0, 1.0])
+        ((0, 2), None)
+        """
+        links = link_geometries(self.chain, theta)
+        for i, j in itertools.combinations(range(len(links)), 2):
+            if j > i + 1 and links[i].intersects(links[j]):
+                return i, j
+        return None
+
     def _validate_placement(self) -> None:
         env = self.environment
         for i, poly in enumerate(self.obstacle_polygons):
@@ -356,6 +377,10 @@ class Scene:
             link, what = contact
             where = "leaves the environment bounds" if what == "bounds" else f"touches obstacle {what}"
             raise SceneError("initial", f"initial configuration is not free: link {link} {where}")
+        pair = self.self_contact(self.initial)
+        if pair is not None:
+            raise SceneError("initial", f"initial configuration is not free: link {pair[0]} touches "
+                             f"link {pair[1]}")
 
     # -- comparison and copies ---------------------------------------------
     def replace(self, **changes: object) -> Scene:

@@ -114,6 +114,8 @@ CASES = [
      r"initial: initial configuration is not free: link 1 touches obstacle 0"),
     (lambda d: d["environment"].update(bounds=[-1.0, -1.0, 1.5, 3.0]),
      r"initial: initial configuration is not free: link 1 leaves the environment bounds"),
+    (lambda d: d["chain"].update(lengths=[1.0, 0.5, 1.0]) or d.update(initial=[0.0, 1.0, 3.0]),
+     r"initial: initial configuration is not free: link 0 touches link 2$"),
     (lambda d: d.update(colour="red"), r"colour: unknown key; expected one of"),
     (lambda d: d["chain"].update(lenghts=[1.0]), r"chain\.lenghts: unknown key"),
     (lambda d: d["obstacles"][0].update(verts=[]), r"obstacles\[0\]\.verts: unknown key"),
