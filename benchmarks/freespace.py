@@ -5,7 +5,11 @@ ten edges each, one per cell of a square grid) time:
 
 * building :class:`pfik.freespace.TrapezoidalMap` (merge, clip, randomized
   incremental construction with its search structure, free trapezoids,
-  walls, components) -- median of several builds with different seeds;
+  walls, components) -- median of several builds with different seeds. The
+  builds of all sizes take turns (one round: a few small builds, then one of
+  each larger size), so the growth from 1,000 to 10,000 edges compares
+  builds made under the same load of the shared machine; each build starts
+  after a full garbage collection;
 * point location: one point per call (the search-structure walk in Python)
   and a batch of 100,000 points (the vectorised walk), per point.
 
@@ -28,6 +32,7 @@ Targets (issue 5): 10,000 edges built in at most 1 s; growth from 1,000 to
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import time
@@ -85,6 +90,34 @@ def per_call_us(fn, args: list) -> tuple[float, float]:
     return 1e6 * median(wall), 1e6 * median(cpu)
 
 
+def interleaved_builds(scenes: dict[int, tuple], rounds: int,
+                       per_round: dict[int, int]) -> dict[int, tuple[float, float]]:
+    """Median wall-clock and CPU seconds of a map build for every scene, sizes taking turns.
+
+    Every round builds each scene ``per_round[n]`` times (a new seed each
+    time), so a change of the machine's load during the run shifts all sizes
+    alike instead of one of them. One warm-up build per size comes first.
+    Each build starts after a full garbage collection, so that it pays for
+    the collection of its own objects (included in its time) and not for
+    the objects of earlier builds and of the rest of the benchmark.
+    """
+    wall: dict[int, list[float]] = {n: [] for n in scenes}
+    cpu: dict[int, list[float]] = {n: [] for n in scenes}
+    seed = 1000
+    for bounds, obstacles in scenes.values():
+        TrapezoidalMap(bounds, obstacles, rng=0)
+    for _ in range(rounds):
+        for n, (bounds, obstacles) in scenes.items():
+            for _ in range(per_round[n]):
+                seed += 1
+                gc.collect()
+                t0, c0 = time.perf_counter(), time.process_time()
+                TrapezoidalMap(bounds, obstacles, rng=seed)
+                wall[n].append(time.perf_counter() - t0)
+                cpu[n].append(time.process_time() - c0)
+    return {n: (median(wall[n]), median(cpu[n])) for n in scenes}
+
+
 def timed(fn, repeat: int) -> tuple[float, float]:
     """Median wall-clock and CPU seconds of ``fn()`` over ``repeat`` calls (after a warm-up)."""
     fn()
@@ -99,16 +132,17 @@ def timed(fn, repeat: int) -> tuple[float, float]:
 
 def main(quick: bool = False) -> None:
     sizes = (100, 1000) if quick else (100, 1000, 10_000)
-    builds = 3 if quick else 7
+    builds = 3 if quick else 9
     load_before = os.getloadavg()[0]
     table = Table("freespace", "Free space: trapezoidal map build and point location (pfik vs matplotlib)")
-    build: dict[int, tuple[float, float]] = {}
     rng = np.random.default_rng(1)
+    scenes = {n: random_polygons(n) for n in sizes}
+    # small builds are cheap: more of them per round for a steadier median
+    per_round = {n: max(1, min(10, 10_000 // n // 2)) for n in sizes}
+    build = interleaved_builds(scenes, builds, per_round)
     maps = {}
     for n in sizes:
-        bounds, obstacles = random_polygons(n)
-        seeds = iter(range(10 * builds))
-        build[n] = timed(lambda: TrapezoidalMap(bounds, obstacles, rng=next(seeds)), builds)
+        bounds, obstacles = scenes[n]
         tmap = maps[n] = TrapezoidalMap(bounds, obstacles, rng=0)
         # point location: single points and a batch; answers checked against shapely
         single = [tuple(p) for p in rng.uniform(bounds[:2], bounds[2:], (2000, 2)).tolist()]
@@ -194,7 +228,10 @@ def main(quick: bool = False) -> None:
         "matplotlib: TrapezoidMapTriFinder (C++) on a Delaunay triangulation of random points with "
         "about the same number of edges; mpl_locate_one_us includes its Python call overhead.",
         "pfik build: shapely merge and clip, segment insertion in random order, free trapezoids, "
-        "walls and components; medians of builds with different seeds.",
+        "walls and components; medians of builds with different seeds, the sizes taking turns "
+        f"({builds} rounds of " + ", ".join(f"{k} x {n:,}" for n, k in per_round.items())
+        + " edges) so that all sizes see the same machine load, each build after a full garbage "
+        "collection (its own objects' collection is timed, earlier builds' is not).",
         "agree: pfik's free/not-free answers equal shapely's on 5,000 points, and every triangle "
         "matplotlib returned contains its point.",
     ]

@@ -333,6 +333,45 @@ def test_decomposition_vertical_and_collinear_segments():
     assert t.top.tolist() == [[1, 3], [3, 3]] and t.left_x == 1
 
 
+def _structure(d: TrapezoidalDecomposition) -> tuple:
+    """Everything observable of a decomposition: its DAG and its trapezoids."""
+    st_ = {k: v.tolist() for k, v in d.search_structure().items()}
+    traps = [(t.index, t.leftp.tolist(), t.rightp.tolist(), t.top_index, t.bottom_index)
+             for t in d.trapezoids()]
+    return st_, traps, d.points_array().tolist(), d.segments_array().tolist()
+
+
+@settings(max_examples=40)
+@given(scenes, st.integers(0, 2**16))
+def test_bulk_build_is_one_by_one_insertion(obstacles, seed):
+    """The map's bulk insertion gives the very DAG of inserting its segments one at a time."""
+    tmap = TrapezoidalMap(BOUNDS, obstacles, rng=seed)
+    order = np.random.default_rng(seed).permutation(tmap.n_segments)
+    d = TrapezoidalDecomposition(tmap.decomposition.box)
+    for p, q in tmap.segments[order]:
+        d.insert(p, q)
+    assert _structure(d) == _structure(tmap.decomposition)
+    assert d.depth() == tmap.decomposition.depth()
+
+
+def test_insert_after_bulk_build_and_rollback():
+    tmap = TrapezoidalMap((0, 0, 4, 4), [[(1, 1), (2, 1), (2, 2), (1, 2)]], rng=3)
+    dec = tmap.decomposition
+    n_traps = dec.n_trapezoids
+    # a segment that starts at an existing vertex (found without the DAG) ...
+    s = dec.insert((2, 1), (3, 0.5))
+    assert s == 2 + tmap.n_segments and dec.n_trapezoids > n_traps
+    # ... one through a vertex is refused and leaves the map as it was
+    before = _structure(dec)
+    with pytest.raises(SegmentCrossingError, match="passes through the endpoint"):
+        dec.insert((0.5, 0.5), (1.5, 1.5))
+    with pytest.raises(SegmentCrossingError, match="overlaps or touches"):
+        dec.insert((1, 1), (1.5, 1))  # along the square's bottom edge
+    assert _structure(dec) == before
+    # the new segment is at height 0.75 at x = 2.5
+    assert dec.locate((2.5, 0.6)).top_index == s and dec.locate((2.5, 0.9)).bottom_index == s
+
+
 def test_search_depth_grows_slowly():
     rng = np.random.default_rng(0)
     k = 400  # disjoint short segments on a grid

@@ -40,6 +40,17 @@ Segments must not cross and no endpoint may lie in the interior of another
 segment; :class:`SegmentCrossingError` is raised when an insertion meets such
 a case (the free-space map first nodes its input with shapely, so this does
 not happen there).
+
+Implementation
+--------------
+Points, segments, trapezoids and search-structure nodes are integer ids into
+flat Python lists (a trapezoid and its leaf share an id). At 10^4 segments the
+construction is bound by memory access, not arithmetic: the structure no
+longer fits the processor's caches, and the cost per list access grows with
+it. So the data an insertion touches is kept small: a segment's coordinates
+are stored with it for the y-nodes, there are no per-item objects, and the
+search structure is walked only for segments whose left endpoint is new (see
+:class:`TrapezoidalDecomposition`).
 """
 
 from __future__ import annotations
@@ -70,7 +81,8 @@ class RawTrapezoid:
     Attributes
     ----------
     index : int
-        Its index in the decomposition (stable while it exists).
+        Its index in the decomposition (stable while it exists), which is
+        also the index of its leaf in :meth:`TrapezoidalDecomposition.search_structure`.
     leftp, rightp : (2,) ndarray
         The endpoints defining its left and right walls.
     top, bottom : (2, 2) ndarray
@@ -151,6 +163,13 @@ class TrapezoidalDecomposition:
     order yourself (as :class:`~pfik.freespace.TrapezoidalMap` does with its
     ``rng``) for the expected bounds to hold.
 
+    An insertion walks the search structure only when the segment's left
+    endpoint is new. When it is already an endpoint of the map (for polygon
+    boundaries, half of all insertions), the segment starts in one of the few
+    trapezoids whose left wall that point defines; from there it steps from
+    trapezoid to trapezoid across walls in O(1) each, as with de Berg et al.'s
+    neighbour pointers. The search structure is the same either way.
+
     Examples
     --------
     >>> d = TrapezoidalDecomposition((0, 0, 10, 10))
@@ -170,40 +189,66 @@ class TrapezoidalDecomposition:
                                  f"xmin < xmax and ymin < ymax, got {np.asarray(box).tolist()!r}")
         self.box = b
         xmin, ymin, xmax, ymax = (float(v) for v in b)
+        # Everything is kept in flat Python lists indexed by integer ids, not
+        # in per-item objects (nodes, trapezoids) or per-point lists: CPython
+        # indexes lists fast, and the cyclic garbage collector, whose passes
+        # cost about a microsecond per container object at 10^4 segments (the
+        # objects are scattered in memory), finds a few dozen lists only.
+        #
         # Points: the box corners first (never inserted, never equal to an endpoint).
         self._px: list[float] = [xmin, xmax, xmin, xmax]
         self._py: list[float] = [ymin, ymin, ymax, ymax]
-        self._pid: dict[tuple[float, float], int] = {}
+        # Point ids by coordinates (complex numbers: hashable, compared exactly,
+        # and, unlike tuples, not tracked by the garbage collector); built on
+        # first use, since a bulk build numbers its points itself.
+        self._pid: dict[complex, int] | None = {}
         # Segments, endpoints ordered lexicographically (a < b). 0, 1: box bottom, top.
+        # Their coordinates are repeated per segment for the search's y-nodes.
         self._sa: list[int] = [0, 2]
         self._sb: list[int] = [1, 3]
-        # Trapezoids as parallel lists (fast in CPython): walls, bounding segments, leaf node.
-        self._tl: list[int] = [0]
-        self._tr: list[int] = [3]
-        self._tt: list[int] = [1]
-        self._tb: list[int] = [0]
-        self._tn: list[int] = [0]
-        self._alive: list[bool] = [True]
-        # Alive trapezoids by left wall point, to step along a segment in O(1).
-        self._starting: dict[int, list[int]] = {0: [0]}
+        self._sax: list[float] = [xmin, xmin]
+        self._say: list[float] = [ymin, ymax]
+        self._sbx: list[float] = [xmax, xmax]
+        self._sby: list[float] = [ymin, ymax]
         # Search structure: kind, key (point, segment or trapezoid), two children:
         # c0 = left / above, c1 = right / below.
         self._kind: list[int] = [LEAF]
         self._key: list[int] = [0]
         self._c0: list[int] = [-1]
         self._c1: list[int] = [-1]
+        # Trapezoids: left and right wall points, top and bottom segments. A
+        # trapezoid's index is the index of its leaf (the trapezoid lists have
+        # a placeholder -1 at the other nodes), so the leaf needs no lookup,
+        # and the trapezoids of the map are the nodes of kind LEAF: a split
+        # trapezoid's leaf becomes an inner node in place.
+        self._tl: list[int] = [0]
+        self._tr: list[int] = [3]
+        self._tt: list[int] = [1]
+        self._tb: list[int] = [0]
+        # The trapezoids whose left wall is defined by a point, as a linked
+        # list: _first_at[point] is one of them (-1 if none), _next_at[t] the next.
+        self._first_at: list[int] = [0, -1, -1, -1]
+        self._next_at: list[int] = [-1]
         self.n_segments = 0
         self._cache: dict[str, NDArray] | None = None
 
     # -- construction -------------------------------------------------------
+    def _point_ids(self) -> dict[complex, int]:
+        if self._pid is None:
+            px, py = self._px, self._py
+            self._pid = {complex(px[i], py[i]): i for i in range(4, len(px))}
+        return self._pid
+
     def _point(self, x: float, y: float) -> int:
-        key = (x, y)
-        i = self._pid.get(key)
+        pid = self._point_ids()
+        key = complex(x, y)
+        i = pid.get(key)
         if i is None:
             i = len(self._px)
             self._px.append(x)
             self._py.append(y)
-            self._pid[key] = i
+            self._first_at.append(-1)
+            pid[key] = i
         return i
 
     def insert(self, p: ArrayLike, q: ArrayLike) -> int:
@@ -227,28 +272,80 @@ class TrapezoidalDecomposition:
                                      f"{self.box.tolist()}, got {[x, y]!r}")
         if (px, py) == (qx, qy):
             raise FreeSpaceError("q", f"a segment needs two distinct endpoints, got {[px, py]!r} twice")
-        return self._insert(px, py, qx, qy)
-
-    def _insert(self, px: float, py: float, qx: float, qy: float) -> int:
-        """:meth:`insert` without the argument checks (endpoints distinct, inside the box)."""
         if (qx, qy) < (px, py):
             px, py, qx, qy = qx, qy, px, py
         n_points = len(self._px)
         a = self._point(px, py)
         b = self._point(qx, qy)
+        try:
+            return self._insert(a, b, a < n_points)
+        except SegmentCrossingError:
+            for _ in range(len(self._px) - n_points):
+                x, y = self._px.pop(), self._py.pop()
+                self._first_at.pop()
+                del self._point_ids()[complex(x, y)]
+            raise
+
+    def _insert_all(self, points: FloatArray, segments: NDArray[np.int64]) -> None:
+        """Insert many segments at once, in the given order (the bulk path of :meth:`insert`).
+
+        Parameters
+        ----------
+        points : (m, 2) ndarray
+            Distinct points strictly inside the box, none already in the map.
+        segments : (k, 2) int ndarray
+            Point indices into ``points`` of each segment, the lexicographically
+            smaller endpoint first, in insertion order. Segments must not
+            cross (no rollback here: a :class:`SegmentCrossingError` leaves
+            the map unusable).
+
+        Notes
+        -----
+        The map and its search structure are the same as after :meth:`insert`
+        of the segments one by one when ``points`` are numbered in order of
+        first appearance; this skips the per-segment argument checks and
+        point look-ups.
+        """
+        base = len(self._px)
+        xs, ys = points[:, 0].tolist(), points[:, 1].tolist()
+        self._px += xs
+        self._py += ys
+        self._first_at += [-1] * len(xs)
+        self._pid = None  # rebuilt if needed by a later insert()
+        sa = (segments[:, 0] + base).tolist()
+        sb = (segments[:, 1] + base).tolist()
+        # Whether the left endpoint already belongs to an earlier segment
+        # (either end of it): then the search structure is not needed to
+        # find where the segment starts.
+        first_use = np.full(len(points), len(segments), dtype=np.int64)
+        np.minimum.at(first_use, segments[:, 1], np.arange(len(segments)))
+        np.minimum.at(first_use, segments[:, 0], np.arange(len(segments)))
+        seen = first_use[segments[:, 0]] < np.arange(len(segments))
+        insert = self._insert
+        for a, b, known in zip(sa, sb, seen.tolist()):
+            insert(a, b, known)
+
+    def _insert(self, a: int, b: int, known: bool) -> int:
+        """Insert the segment from point ``a`` to point ``b`` (``a < b`` lexicographically).
+
+        ``known`` says that ``a`` is an endpoint of an inserted segment. On a
+        :class:`SegmentCrossingError` the segment is not added (its points are).
+        """
+        px, py = self._px, self._py
         s = len(self._sa)
         self._sa.append(a)
         self._sb.append(b)
+        self._sax.append(px[a])
+        self._say.append(py[a])
+        self._sbx.append(px[b])
+        self._sby.append(py[b])
         try:
-            crossed = self._crossed(s)
+            crossed, below = self._crossed(s, known)
         except SegmentCrossingError:
-            self._sa.pop()
-            self._sb.pop()
-            for _ in range(len(self._px) - n_points):
-                x, y = self._px.pop(), self._py.pop()
-                del self._pid[(x, y)]
+            for lst in (self._sa, self._sb, self._sax, self._say, self._sbx, self._sby):
+                lst.pop()
             raise
-        self._split(s, crossed)
+        self._split(s, crossed, below)
         self.n_segments += 1
         self._cache = None
         return s
@@ -274,11 +371,17 @@ class TrapezoidalDecomposition:
         return f"[({self._px[a]!r}, {self._py[a]!r}), ({self._px[b]!r}, {self._py[b]!r})]"
 
     def _find(self, s: int, rx: float, ry: float) -> int:
-        """Trapezoid containing segment ``s`` just to the right of the point ``r`` on it."""
+        """Trapezoid containing segment ``s`` just to the right of the point ``r`` on it.
+
+        The walk down the search structure; this loop is where the
+        construction spends most of its time, so the float test of
+        :func:`~pfik.freespace._common.orient` is inlined (the exact test
+        only decides the cases the float filter cannot).
+        """
         kind, key, c0, c1 = self._kind, self._key, self._c0, self._c1
-        px, py, sa, sb = self._px, self._py, self._sa, self._sb
-        a = sa[s]
-        ax, ay = px[a], py[a]
+        px, py = self._px, self._py
+        sax, say, sbx, sby = self._sax, self._say, self._sbx, self._sby
+        ax, ay = sax[s], say[s]
         node = 0
         while True:
             k = kind[node]
@@ -290,24 +393,21 @@ class TrapezoidalDecomposition:
                 # "just right of r" is right of q exactly when q <= r (lexicographic).
                 node = c1[node] if (qx < rx or (qx == rx and py[q] <= ry)) else c0[node]
                 continue
-            # y-node: is s above segment j? (the float test of orient() inlined:
-            # this loop is most of the construction time)
+            # y-node: is s above segment j?
             j = key[node]
-            ja = sa[j]
-            jx, jy = px[ja], py[ja]
-            if ja != a and (jx < ax or (jx == ax and jy < ay)):
-                jb = sb[j]  # j starts first: which side of j is s's left endpoint?
-                detl = (px[jb] - jx) * (ay - jy)
-                detr = (py[jb] - jy) * (ax - jx)
+            jx, jy = sax[j], say[j]
+            if jx < ax or (jx == ax and jy < ay):
+                jbx, jby = sbx[j], sby[j]  # j starts first: which side of j is a?
+                detl = (jbx - jx) * (ay - jy)
+                detr = (jby - jy) * (ax - jx)
                 d = detl - detr
                 if abs(d) <= 3.3306690738754716e-16 * (abs(detl) + abs(detr)):
-                    d = orient(jx, jy, px[jb], py[jb], ax, ay)
+                    d = orient(jx, jy, jbx, jby, ax, ay)
                 if d == 0.0:
                     self._above(s, j)  # raises SegmentCrossingError
                 node = c0[node] if d > 0.0 else c1[node]
-            elif ja != a:
-                b = sb[s]  # s starts first: which side of s is j's left endpoint?
-                bx, by = px[b], py[b]
+            elif jx != ax or jy != ay:
+                bx, by = sbx[s], sby[s]  # s starts first: which side of s is j's left end?
                 detl = (bx - ax) * (jy - ay)
                 detr = (by - ay) * (jx - ax)
                 d = detl - detr
@@ -316,77 +416,112 @@ class TrapezoidalDecomposition:
                 if d == 0.0:
                     self._above(s, j)  # raises SegmentCrossingError
                 node = c1[node] if d > 0.0 else c0[node]
-            else:
+            else:  # shared left endpoint
                 node = c0[node] if self._above(s, j) else c1[node]
 
-    def _crossed(self, s: int) -> list[int]:
-        """The trapezoids segment ``s`` passes through, left to right."""
-        px, py, tr = self._px, self._py, self._tr
-        a, b = self._sa[s], self._sb[s]
-        ax, ay, bx, by = px[a], py[a], px[b], py[b]
-        t = self._find(s, ax, ay)
+    def _crossed(self, s: int, known: bool) -> tuple[list[int], list[bool]]:
+        """The trapezoids segment ``s`` passes through, left to right, and its side of each wall.
+
+        ``known`` says that the left endpoint of ``s`` is already an endpoint
+        of the map. The second list tells, for every wall ``s`` crosses
+        between two of those trapezoids, whether ``s`` passes below the point
+        defining the wall.
+        """
+        px, py, tr, tt, tb = self._px, self._py, self._tr, self._tt, self._tb
+        first_at, next_at = self._first_at, self._next_at
+        ax, ay, bx, by = self._sax[s], self._say[s], self._sbx[s], self._sby[s]
+        t = self._start(s, self._sa[s]) if known else self._find(s, ax, ay)
         out = [t]
+        below: list[bool] = []
         while True:
             r = tr[t]
             rx, ry = px[r], py[r]
             if not (rx < bx or (rx == bx and ry < by)):
-                return out
-            if orient(ax, ay, bx, by, rx, ry) == 0.0:
+                return out, below
+            d = orient(ax, ay, bx, by, rx, ry)
+            if d == 0.0:
                 raise SegmentCrossingError(
                     "segments", f"segment {self._seg_text(s)} passes through the endpoint "
                     f"({rx!r}, {ry!r}) of another segment")
-            t = self._next(s, r)
+            # The next trapezoid starts at r. Passing below r, s crosses the
+            # downward extension of r's wall, so that trapezoid keeps t's
+            # bottom segment (and passing above, t's top); the other
+            # trapezoids starting at r lie between segments leaving r. (de
+            # Berg et al. keep neighbour pointers to the same effect.)
+            c = first_at[r]
+            if next_at[c] >= 0:
+                if d > 0.0:
+                    bottom = tb[t]
+                    while c >= 0 and tb[c] != bottom:
+                        c = next_at[c]
+                else:
+                    top = tt[t]
+                    while c >= 0 and tt[c] != top:
+                        c = next_at[c]
+                if c < 0:  # pragma: no cover - only for crossing segments (not detected in general)
+                    c = self._start(s, r)
+            t = c
             out.append(t)
+            below.append(d > 0.0)
 
-    def _next(self, s: int, r: int) -> int:
-        """The trapezoid segment ``s`` enters when it crosses the wall through point ``r``.
+    def _start(self, s: int, r: int) -> int:
+        """The trapezoid containing segment ``s`` just to the right of the map point ``r`` on it.
 
         Its left wall is the one through ``r`` (only ``r`` defines a wall on
         that vertical line, in the sheared order), so it is one of the few
-        trapezoids starting at ``r``: the one whose top and bottom enclose ``s``.
-        This replaces a walk down the search structure by O(1) work (de Berg
-        et al. follow neighbour pointers to the same effect).
+        trapezoids starting at ``r``: the one whose top and bottom enclose
+        ``s``. When ``r`` is the left endpoint of ``s`` and already an
+        endpoint of another segment (half of all insertions for polygon
+        boundaries), this replaces the walk down the search structure by O(1)
+        work.
         """
-        cands = self._starting[r]
-        if len(cands) == 1:
-            return cands[0]
-        tt, tb = self._tt, self._tb
-        for t in cands:
+        first_at, next_at, tt, tb = self._first_at, self._next_at, self._tt, self._tb
+        t = first_at[r]
+        if next_at[t] < 0:
+            return t
+        while t >= 0:
             if (tb[t] == 0 or self._above(s, tb[t])) and (tt[t] == 1 or not self._above(s, tt[t])):
                 return t
+            t = next_at[t]
         return self._find(s, self._px[r], self._py[r])  # pragma: no cover - unreachable
 
     def _new_trap(self, left: int, right: int, top: int, bottom: int) -> int:
-        """A new trapezoid, with its leaf in the search structure."""
-        t = len(self._tl)
+        """A new trapezoid: a new leaf of the search structure, with the same index."""
+        t = len(self._kind)
+        self._kind.append(LEAF)
+        self._key.append(t)
+        self._c0.append(-1)
+        self._c1.append(-1)
         self._tl.append(left)
         self._tr.append(right)
         self._tt.append(top)
         self._tb.append(bottom)
-        self._tn.append(self._new_node(LEAF, t, -1, -1))
-        self._alive.append(True)
-        starting = self._starting.get(left)
-        if starting is None:
-            self._starting[left] = [t]
-        else:
-            starting.append(t)
+        self._next_at.append(self._first_at[left])
+        self._first_at[left] = t
         return t
 
     def _new_node(self, kind: int, key: int, c0: int, c1: int) -> int:
+        """A new inner node of the search structure (no trapezoid has its index)."""
         n = len(self._kind)
         self._kind.append(kind)
         self._key.append(key)
         self._c0.append(c0)
         self._c1.append(c1)
+        self._tl.append(-1)
+        self._tr.append(-1)
+        self._tt.append(-1)
+        self._tb.append(-1)
+        self._next_at.append(-1)
         return n
 
-    def _split(self, s: int, crossed: list[int]) -> None:
-        """Replace the crossed trapezoids by the new ones and update the DAG."""
-        px, py = self._px, self._py
-        tl, tr, tt, tb, tn = self._tl, self._tr, self._tt, self._tb, self._tn
+    def _split(self, s: int, crossed: list[int], below: list[bool]) -> None:
+        """Replace the crossed trapezoids by the new ones and update the DAG.
+
+        ``below`` is the side of ``s`` of each wall it crosses (see :meth:`_crossed`).
+        """
+        tl, tr, tt, tb = self._tl, self._tr, self._tt, self._tb
         new_trap, new_node = self._new_trap, self._new_node
         a, b = self._sa[s], self._sb[s]
-        ax, ay, bx, by = px[a], py[a], px[b], py[b]
         first, last = crossed[0], crossed[-1]
         left = new_trap(tl[first], a, tt[first], tb[first]) if tl[first] != a else -1
         right = new_trap(b, tr[last], tt[last], tb[last]) if tr[last] != b else -1
@@ -397,7 +532,7 @@ class TrapezoidalDecomposition:
             r = tr[crossed[j - 1]]
             # The wall through r survives on r's side of s and is cut on the
             # other, where the two pieces merge into one trapezoid.
-            if orient(ax, ay, bx, by, px[r], py[r]) > 0.0:
+            if below[j - 1]:
                 tr[up] = r
                 up = new_trap(r, b, tt[crossed[j]], s)
             else:
@@ -405,21 +540,26 @@ class TrapezoidalDecomposition:
                 lo = new_trap(r, b, s, tb[crossed[j]])
             ups.append(up)
             los.append(lo)
-        # Each crossed trapezoid's leaf becomes, in place, the small tree that
-        # tells its pieces apart (so its parents need no update).
+        # Each crossed trapezoid's leaf (node t) becomes, in place, the small
+        # tree that tells its pieces apart (so its parents need no update).
         kind, key, c0, c1 = self._kind, self._key, self._c0, self._c1
-        alive, starting = self._alive, self._starting
+        first_at, next_at = self._first_at, self._next_at
         n = len(crossed)
         for j, t in enumerate(crossed):
-            alive[t] = False
-            starting[tl[t]].remove(t)
-            node = tn[t]
-            root = (YNODE, s, tn[ups[j]], tn[los[j]])
+            p = tl[t]  # unlink t from the trapezoids starting at its left point
+            c = first_at[p]
+            if c == t:
+                first_at[p] = next_at[t]
+            else:
+                while next_at[c] != t:
+                    c = next_at[c]
+                next_at[c] = next_at[t]
+            root = (YNODE, s, ups[j], los[j])
             if j == n - 1 and right >= 0:
-                root = (XNODE, b, new_node(*root), tn[right])
+                root = (XNODE, b, new_node(*root), right)
             if j == 0 and left >= 0:
-                root = (XNODE, a, tn[left], new_node(*root))
-            kind[node], key[node], c0[node], c1[node] = root
+                root = (XNODE, a, left, new_node(*root))
+            kind[t], key[t], c0[t], c1[t] = root
 
     # -- queries ------------------------------------------------------------
     def locate_index(self, x: float, y: float, sx: int = 1, sy: int = 1) -> int:
@@ -430,7 +570,8 @@ class TrapezoidalDecomposition:
         :meth:`pfik.freespace.TrapezoidalMap.locate` for why.
         """
         kind, key, c0, c1 = self._kind, self._key, self._c0, self._c1
-        px, py, sa, sb = self._px, self._py, self._sa, self._sb
+        px = self._px
+        sax, say, sbx, sby = self._sax, self._say, self._sbx, self._sby
         node = 0
         while True:
             k = kind[node]
@@ -441,8 +582,7 @@ class TrapezoidalDecomposition:
                 node = c1[node] if (x > qx or (x == qx and sx > 0)) else c0[node]
                 continue
             j = key[node]
-            a, b = sa[j], sb[j]
-            ax, ay, bx, by = px[a], py[a], px[b], py[b]
+            ax, ay, bx, by = sax[j], say[j], sbx[j], sby[j]
             detl = (bx - ax) * (y - ay)
             detr = (by - ay) * (x - ax)
             d = detl - detr
@@ -495,15 +635,15 @@ class TrapezoidalDecomposition:
 
     def trapezoids(self) -> list[RawTrapezoid]:
         """The current trapezoids (zero-width ones included), in creation order."""
-        return [self.raw(t) for t, alive in enumerate(self._alive) if alive]
+        return [self.raw(t) for t in self.alive_indices()]
 
     def alive_indices(self) -> list[int]:
-        return [t for t, alive in enumerate(self._alive) if alive]
+        return [t for t, k in enumerate(self._kind) if k == LEAF]
 
     @property
     def n_trapezoids(self) -> int:
         """Number of trapezoids of the current map (at most ``3 n + 1``)."""
-        return sum(self._alive)
+        return self._kind.count(LEAF)
 
     @property
     def n_nodes(self) -> int:

@@ -34,6 +34,7 @@ import gc
 import math
 from collections.abc import Iterator, Sequence
 from functools import cached_property
+from itertools import pairwise
 from typing import Any, overload
 
 import numpy as np
@@ -47,7 +48,7 @@ from shapely.validation import explain_validity
 
 from pfik._random import RNGLike, as_generator
 from pfik.freespace._common import FreeSpaceError, as_point, orient
-from pfik.freespace.decomposition import TrapezoidalDecomposition
+from pfik.freespace.decomposition import LEAF, TrapezoidalDecomposition
 
 __all__ = ["Trapezoid", "TrapezoidalMap", "Wall"]
 
@@ -301,6 +302,31 @@ def _boundary_segments(free: shapely.Geometry) -> tuple[FloatArray, NDArray[np.b
     return seg, forward
 
 
+def _number_points(seg: FloatArray) -> tuple[FloatArray, IntArray]:
+    """The distinct endpoints of segments ``seg`` (k, 2, 2), and each segment's two point indices.
+
+    Points are numbered in order of first appearance, each segment's
+    lexicographically smaller endpoint first, and every segment's endpoints
+    are put in that order: the numbering :meth:`TrapezoidalDecomposition.insert
+    <pfik.freespace.TrapezoidalDecomposition.insert>` gives when the segments
+    are inserted one by one.
+    """
+    (ax, ay), (bx, by) = seg[:, 0].T, seg[:, 1].T
+    swap = (bx < ax) | ((bx == ax) & (by < ay))
+    ends = np.where(swap[:, None, None], seg[:, ::-1], seg).reshape(-1, 2) + 0.0  # -0.0 -> 0.0
+    # Group equal points (a stable sort keeps each group's first appearance first).
+    o = np.lexsort((ends[:, 1], ends[:, 0]))
+    srt = ends[o]
+    starts = np.ones(len(o), dtype=bool)
+    starts[1:] = np.any(srt[1:] != srt[:-1], axis=1)
+    group = np.empty(len(o), dtype=np.int64)
+    group[o] = np.cumsum(starts) - 1
+    first = o[starts]  # first appearance of every group
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))
+    return ends[np.sort(first)], rank[group].reshape(-1, 2)
+
+
 def _heights(seg: FloatArray, x: FloatArray) -> FloatArray:
     """Heights of non-vertical segments ``seg`` (m, 2, 2) at ``x`` (m,), exact at endpoints."""
     (x0, y0), (x1, y1) = seg[:, 0].T, seg[:, 1].T
@@ -414,14 +440,14 @@ class TrapezoidalMap:
         pad = 0.25 * max(xmax - xmin, ymax - ymin)
         dec = TrapezoidalDecomposition((xmin - pad, ymin - pad, xmax + pad, ymax + pad))
         n = len(seg)
+        order = gen.permutation(n)
+        # Segment 2 + i is the i-th inserted (0 and 1 are the box's edges).
         above_free = np.zeros(n + 2, dtype=bool)
         border = np.zeros(n + 2, dtype=bool)
-        flat = seg.reshape(-1, 4).tolist()
-        fw, ob = forward.tolist(), on_border.tolist()
-        for k in gen.permutation(n).tolist():
-            s = dec._insert(*flat[k])  # the segments are inside the padded box and distinct
-            above_free[s] = fw[k]
-            border[s] = ob[k]
+        above_free[2:] = forward[order]
+        border[2:] = on_border[order]
+        points, ends = _number_points(seg[order])
+        dec._insert_all(points, ends)  # inside the padded box, distinct, not crossing
         self.decomposition = dec
         self._above_free = above_free
         self._border = border
@@ -433,26 +459,23 @@ class TrapezoidalMap:
     def _collect(self) -> None:
         """Keep the free trapezoids of positive width, in canonical order."""
         dec = self.decomposition
-        px = dec._px
-        raw = np.flatnonzero(np.array(dec._alive, dtype=bool))
-        tl = np.array(dec._tl, dtype=np.int64)[raw]
-        tr = np.array(dec._tr, dtype=np.int64)[raw]
-        tb = np.array(dec._tb, dtype=np.int64)[raw]
-        pxa = np.asarray(px)
-        keep = self._above_free[tb] & (tb >= 2) & (pxa[tr] > pxa[tl])
-        raw = raw[keep]
         pts = dec.points_array()
         seg_idx = dec.segments_array()
-        lp = pts[np.array(dec._tl, dtype=np.int64)[raw]]
-        rp = pts[np.array(dec._tr, dtype=np.int64)[raw]]
-        top = pts[seg_idx[np.array(dec._tt, dtype=np.int64)[raw]]]
-        bot = pts[seg_idx[np.array(dec._tb, dtype=np.int64)[raw]]]
+        raw = np.flatnonzero(np.array(dec._kind) == LEAF)  # the trapezoids of the map
+        tl = np.array(dec._tl, dtype=np.int64)[raw]
+        tr = np.array(dec._tr, dtype=np.int64)[raw]
+        tt = np.array(dec._tt, dtype=np.int64)[raw]
+        tb = np.array(dec._tb, dtype=np.int64)[raw]
+        keep = self._above_free[tb] & (tb >= 2) & (pts[tr, 0] > pts[tl, 0])
+        raw, tl, tr, tt, tb = raw[keep], tl[keep], tr[keep], tt[keep], tb[keep]
+        lp, rp = pts[tl], pts[tr]
+        top, bot = pts[seg_idx[tt]], pts[seg_idx[tb]]
         arr = np.column_stack([
             lp[:, 0], _heights(bot, lp[:, 0]), rp[:, 0], _heights(bot, rp[:, 0]),
             _heights(top, rp[:, 0]), _heights(top, lp[:, 0]),
         ]).reshape(-1, 6)
         order = np.lexsort((arr[:, 5], arr[:, 1], arr[:, 0]))  # by left x, then height
-        arr, raw = arr[order], raw[order]
+        arr, raw, tt, tb = arr[order], raw[order], tt[order], tb[order]
         m = len(raw)
         corners = np.empty((m, 4, 2))
         corners[:, 0] = arr[:, 0:2]
@@ -463,10 +486,10 @@ class TrapezoidalMap:
         self._lx = corners[:, 0, 0].copy()
         self._rx = corners[:, 1, 0].copy()
         self._raw = raw
-        self._raw_top = np.array(dec._tt, dtype=np.int64)[raw]
-        self._raw_bottom = np.array(dec._tb, dtype=np.int64)[raw]
-        self._top = pts[seg_idx[self._raw_top]]
-        self._bottom = pts[seg_idx[self._raw_bottom]]
+        self._raw_top = tt
+        self._raw_bottom = tb
+        self._top = pts[seg_idx[tt]]
+        self._bottom = pts[seg_idx[tb]]
         self._centre = np.column_stack([0.5 * (self._lx + self._rx), corners[:, :, 1].mean(axis=1)])
         to_id = np.full(len(dec._tl), -1, dtype=np.int64)
         to_id[raw] = np.arange(m)
@@ -477,41 +500,44 @@ class TrapezoidalMap:
         """Walls between trapezoids whose sides overlap along a vertical line."""
         c = self._corners
         m = len(c)
-        # Sides as (x, y_low, y_high, id): right sides face walls from the left.
-        right_sides = sorted(zip(c[:, 1, 0].tolist(), c[:, 1, 1].tolist(), c[:, 2, 1].tolist(), range(m)))
-        left_sides = sorted(zip(c[:, 0, 0].tolist(), c[:, 0, 1].tolist(), c[:, 3, 1].tolist(), range(m)))
-        walls: list[Wall] = []
-        left_walls: list[list[int]] = [[] for _ in range(m)]
-        right_walls: list[list[int]] = [[] for _ in range(m)]
-        i = j = 0
-        nr, nl = len(right_sides), len(left_sides)
-        while i < nr and j < nl:
-            xr, xl = right_sides[i][0], left_sides[j][0]
-            if xr < xl:
-                i += 1
-                continue
-            if xl < xr:
-                j += 1
-                continue
-            # Same x: merge the two sorted runs of intervals.
-            _, lo_a, hi_a, a = right_sides[i]
-            _, lo_b, hi_b, b = left_sides[j]
-            lo, hi = max(lo_a, lo_b), min(hi_a, hi_b)
-            if hi > lo:
-                w = len(walls)
-                walls.append(Wall(w, xr, lo, hi, a, b))
-                right_walls[a].append(w)
-                left_walls[b].append(w)
-            if hi_a <= hi_b:
-                i += 1
-            if hi_b <= hi_a:
-                j += 1
-        self.walls: list[Wall] = walls
-        self._left_walls = [tuple(w) for w in left_walls]
-        self._right_walls = [tuple(w) for w in right_walls]
-        if walls:
-            e = np.array([(w.left, w.right) for w in walls], dtype=np.int64)
-            adj = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(m, m))
+        # A wall is a positive-length overlap of a trapezoid's right side
+        # (x, y_low, y_high) with another's left side on the same vertical.
+        # On one vertical the left sides are disjoint, so in the order of
+        # (x, y_low, y_high) the left sides that overlap right side a form a
+        # contiguous run: from the first with (x, y_high) > (x_a, y_low_a) to
+        # the last with (x, y_low) < (x_a, y_high_a). Two binary searches per
+        # right side find it. Coordinates are replaced by their ranks first,
+        # so that a pair (x, y) sorts and compares exactly as one integer.
+        rx, rlo, rhi = c[:, 1, 0], c[:, 1, 1], c[:, 2, 1]
+        lx, llo, lhi = c[:, 0, 0], c[:, 0, 1], c[:, 3, 1]
+        _, xrank = np.unique(np.concatenate([rx, lx]), return_inverse=True)
+        ys, yrank = np.unique(np.concatenate([rlo, rhi, llo, lhi]), return_inverse=True)
+        xrank, yrank = xrank.reshape(2, m), yrank.reshape(4, m)
+        span = len(ys) + 1
+        r_lo, r_hi = xrank[0] * span + yrank[0], xrank[0] * span + yrank[1]
+        l_lo, l_hi = xrank[1] * span + yrank[2], xrank[1] * span + yrank[3]
+        lorder = np.lexsort((l_hi, l_lo))
+        start = np.searchsorted(l_hi[lorder], r_lo, side="right")
+        stop = np.searchsorted(l_lo[lorder], r_hi, side="left")
+        count = np.maximum(stop - start, 0)
+        a = np.repeat(np.arange(m), count)
+        offset = np.arange(len(a)) - np.repeat(np.cumsum(count) - count, count)
+        b = lorder[np.repeat(start, count) + offset]
+        lo, hi = np.maximum(rlo[a], llo[b]), np.minimum(rhi[a], lhi[b])
+        keep = hi > lo  # sides that only touch (or have no length) make no wall
+        a, b, wx, lo, hi = a[keep], b[keep], rx[a[keep]], lo[keep], hi[keep]
+        order = np.lexsort((lo, wx))  # walls by x, then bottom to top
+        a, b, wx, lo, hi = a[order], b[order], wx[order], lo[order], hi[order]
+        self.walls: list[Wall] = list(map(
+            Wall, range(len(a)), wx.tolist(), lo.tolist(), hi.tolist(), a.tolist(), b.tolist()))
+        # Walls of every trapezoid, bottom to top, as index ranges of a stable
+        # sort by trapezoid (see _left_walls and _right_walls).
+        self._wall_index = {
+            side: (np.argsort(t, kind="stable"), np.searchsorted(np.sort(t), np.arange(m + 1)))
+            for side, t in (("left", b), ("right", a))
+        }
+        if len(a):
+            adj = coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m))
             _, labels = connected_components(adj, directed=False)
         else:
             labels = np.arange(m)
@@ -525,6 +551,21 @@ class TrapezoidalMap:
         cuts = np.flatnonzero(np.diff(comp[order])) + 1
         self.components: list[tuple[int, ...]] = [
             tuple(g) for g in np.split(order, cuts) if len(g)] if m else []
+
+    @cached_property
+    def _left_walls(self) -> list[tuple[int, ...]]:
+        """Ids of every trapezoid's walls on its left side, bottom to top."""
+        return self._walls_by_trapezoid("left")
+
+    @cached_property
+    def _right_walls(self) -> list[tuple[int, ...]]:
+        """Ids of every trapezoid's walls on its right side, bottom to top."""
+        return self._walls_by_trapezoid("right")
+
+    def _walls_by_trapezoid(self, side: str) -> list[tuple[int, ...]]:
+        ids, ptr = self._wall_index[side]
+        flat, ptr = ids.tolist(), ptr.tolist()
+        return [tuple(flat[i:j]) for i, j in pairwise(ptr)]
 
     @cached_property
     def _features(self) -> dict[float, list[tuple[float, float]]]:
