@@ -29,6 +29,8 @@ from _harness import RESULTS, Table
 
 from pfik.experiments import COLUMNS, TIME_COLUMNS, Sweep, load_results
 
+REPEATS = 2  # alternating runs of the local-process and Dask backends
+
 
 class MemoryWatch:
     """Peak resident memory (MB) of this process and its children, against rows written."""
@@ -117,20 +119,31 @@ def main(quick: bool = False) -> None:
     tmp = Path(tempfile.mkdtemp(prefix="pfik-sweep-bench-"))
     print(f"  {sweep!r}", flush=True)
 
+    from joblib.externals.loky import get_reusable_executor
+
     t1, serial = _run(table, "this process (joblib, n_jobs=1)", sweep, tmp / "serial.csv", 1)
-    t2, local = _run(table, "local processes (joblib loky, n_jobs=2)", sweep, tmp / "local.csv", 2,
-                     n_jobs=2)
-    t0 = time.perf_counter()
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      protocol="tcp", dashboard_address=None) as cluster, Client(cluster) as client:
-        startup = time.perf_counter() - t0
-        td, dask = _run(table, "Dask LocalCluster (2 workers x 1 thread)", sweep,
-                        tmp / "dask.parquet", 2, client=client)
+    # Local processes and Dask take turns, twice, and each keeps its faster
+    # run: on a shared machine a single run of either can be slowed by others.
+    local_times, dask_times, startup = [], [], 0.0
+    for rep in range(REPEATS):
+        t2, local = _run(table, f"local processes (joblib loky, n_jobs=2), run {rep + 1}", sweep,
+                         tmp / "local.csv", 2, n_jobs=2)
+        local_times.append(t2)
+        # loky keeps its idle workers for reuse; they would count in Dask's memory
+        get_reusable_executor().shutdown(wait=True)
+        t0 = time.perf_counter()
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          protocol="tcp", dashboard_address=None) as cluster, Client(cluster) as client:
+            startup = time.perf_counter() - t0
+            td, dask = _run(table, f"Dask LocalCluster (2 workers x 1 thread), run {rep + 1}", sweep,
+                            tmp / "dask.parquet", 2, client=client)
+        dask_times.append(td)
+    t2, td = min(local_times), min(dask_times)
 
     cols = [c for c in COLUMNS if c not in TIME_COLUMNS]
     same = serial[cols].equals(local[cols]) and serial[cols].equals(dask[cols])
     speedup = t1 / t2
-    overhead = td / t2 - 1
+    overhead = td / t2 - 1  # faster run of each
     peak = max(r["peak_rss_mb"] for r in table.rows)
     growth = max(r["rss_growth_mb"] for r in table.rows)
     collisions = sum(r["collisions"] for r in table.rows)
@@ -140,8 +153,10 @@ def main(quick: bool = False) -> None:
               rss_growth_mb=f"{growth:.0f} MB (target ~0: flat in the runs)",
               collisions=f"{collisions} (target 0)")
     table.notes += [
-        f"Dask overhead against local processes: {100 * overhead:+.1f} % (target <= +10 %); "
-        f"cluster start-up {startup:.1f} s, not counted.",
+        f"Dask overhead against local processes: {100 * overhead:+.1f} % (target <= +10 %), the "
+        f"faster of {REPEATS} alternating runs of each ({', '.join(f'{t:.0f}' for t in local_times)} s "
+        f"local, {', '.join(f'{t:.0f}' for t in dask_times)} s Dask); cluster start-up "
+        f"{startup:.1f} s, not counted. Speed-up and the 2-worker time use the faster local run.",
         f"Same rows (all but the measured times) on the three backends: {same}.",
         "cpu_busy: CPU seconds used by this process and its workers per wall-clock second "
         "(1 worker: at most 1, 2 workers: at most 2). On a shared machine other jobs take cores "
