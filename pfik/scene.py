@@ -21,7 +21,6 @@ Contact counts as collision everywhere in pfik: a link that touches an obstacle
 from __future__ import annotations
 
 import itertools
-
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
