@@ -981,6 +981,12 @@ def plan(
     if not isinstance(scene, Scene):
         raise PlanError("scene", f"expected a pfik.Scene, got {type(scene).__name__}")
     params = _parameters(parameters, options).resolve(scene.chain)
+    # Imported here, before the clock starts: the first plan of a process
+    # should not count loading the modules.
+    from pfik.collision import CollisionChecker
+    from pfik.freespace import Roadmap, TrapezoidalMap
+    from pfik.ik import ParticleFilterIK
+
     seed = int(rng) if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) else None
     gen = as_generator(rng)
     timings = dict.fromkeys(STAGES, 0.0)
@@ -1001,10 +1007,6 @@ def plan(
         return finish("beyond_reach", (
             f"the goal region lies {near:.3g} to {far:.3g} from the base; the arm reaches "
             f"from {chain.inner_reach:.3g} to {chain.reach:.3g}"))
-
-    from pfik.collision import CollisionChecker
-    from pfik.freespace import Roadmap, TrapezoidalMap
-    from pfik.ik import ParticleFilterIK
 
     with _timer(timings, "map"):
         tmap = TrapezoidalMap(scene.bounds, scene.obstacles, rng=gen)  # Trap(S)
