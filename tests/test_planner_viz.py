@@ -23,6 +23,7 @@ from pfik.viz.plan import (
     pose_indices,
     preprocessing_figure,
     save_gif,
+    summary_lines,
 )
 
 
@@ -69,7 +70,7 @@ def test_stuck_point_is_marked():
 
 def test_preprocessing_layers_add_and_name_their_artists(result):
     counts = {}
-    for layer in LAYERS:
+    for layer in LAYERS[:-1]:  # gap rules out no path: "ruled_out" is tested below
         _fig, ax = plt.subplots()
         base = len(draw_preprocessing(ax, result, layers=()))
         counts[layer] = len(draw_preprocessing(ax, result, layers=(layer,), scene=False))
@@ -80,10 +81,24 @@ def test_preprocessing_layers_add_and_name_their_artists(result):
     labels = ax.get_legend_handles_labels()[1]
     assert labels == ["graph path", "optimal path", "targets"]
     with pytest.raises(ValueError, match=r"^layers: expected names from \('map', 'roadmap', "
-                                         r"'graph_path', 'optimal', 'targets'\), got 'paths'$"):
+                                         r"'graph_path', 'optimal', 'targets', 'ruled_out'\), "
+                                         r"got 'paths'$"):
         draw_preprocessing(ax, result, layers=("paths",))
     with pytest.raises(ValueError, match=r"^trajectory: expected a position in 0\.\."):
         draw_preprocessing(ax, result, trajectory=99)
+
+
+def test_ruled_out_paths_are_drawn_dashed_and_listed():
+    corridor = pfik.plan(pfik.load_scene("corridor"), rng=0)
+    (ruled,) = corridor.ruled_out
+    _fig, ax = plt.subplots()
+    drawn = draw_preprocessing(ax, corridor, layers=("ruled_out",), scene=False)
+    assert len(drawn) == 1 and drawn[0].get_label() == "ruled out: arm too short"
+    np.testing.assert_array_equal(np.column_stack(drawn[0].get_data()), ruled.optimal_path)
+    assert drawn[0].get_linestyle() == "--"
+    assert f"path 0 ruled out: needs an arm of {ruled.needed:.3g}" in summary_lines(corridor)
+    assert not any("ruled out" in line for line in summary_lines(pfik.plan(pfik.load_scene("gap"),
+                                                                           rng=2)))
 
 
 def test_loaded_plan_rebuilds_its_map(result, tmp_path):

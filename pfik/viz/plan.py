@@ -54,7 +54,7 @@ __all__ = [
 ]
 
 #: Pre-processing layers of section 7, in drawing order.
-LAYERS = ("map", "roadmap", "graph_path", "optimal", "targets")
+LAYERS = ("map", "roadmap", "graph_path", "optimal", "targets", "ruled_out")
 
 _TRACE = "#6a4c93"
 
@@ -205,7 +205,9 @@ def draw_preprocessing(
         Any of :data:`LAYERS`: ``"map"`` (the trapezoids of ``Trap(S)``),
         ``"roadmap"`` (the graph ``Traj(T)``), ``"graph_path"`` (the initial
         path through the graph), ``"optimal"`` (``Opt(t, T)``) and
-        ``"targets"`` (the intermediate targets of the partition).
+        ``"targets"`` (the intermediate targets of the partition) and
+        ``"ruled_out"`` (the optimal paths of candidates the arm is too short
+        for, :attr:`~pfik.planner.PlanResult.ruled_out`, dashed).
     trajectory : int, optional
         Which tried trajectory's paths to draw (position in
         ``result.trajectories``); default the returned one.
@@ -239,6 +241,10 @@ def draw_preprocessing(
                                  markers=False, label="optimal path")
         if "targets" in layers and len(traj.targets):
             artists += draw_targets(ax, traj.targets, size=14)
+    if "ruled_out" in layers:
+        for k, ruled in enumerate(result.ruled_out):
+            artists += draw_path(ax, ruled.optimal_path, color="#8c8c8c", lw=1.4, markers=False,
+                                 dashes=(4, 3), label="ruled out: arm too short" if k == 0 else None)
     return artists
 
 
@@ -289,6 +295,8 @@ def summary_lines(result: PlanResult) -> list[str]:
     if result.stuck is not None:
         s = result.stuck
         lines.append(f"stuck from target {s.stage} at ({s.target[0]:.2f}, {s.target[1]:.2f})")
+    for r in result.ruled_out:
+        lines.append(f"path {r.index} ruled out: needs an arm of {r.needed:.3g}")
     lines.append(f"time {t['total'] * 1e3:.0f} ms: map {t['map'] * 1e3:.1f}, "
                  f"graph {t['graph'] * 1e3:.1f}, opt {t['optimisation'] * 1e3:.1f},")
     lines.append(f"  IK {t['ik'] * 1e3:.0f}, motion checks {t['motion'] * 1e3:.0f}")
