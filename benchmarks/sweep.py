@@ -30,6 +30,11 @@ from _harness import RESULTS, Table
 from pfik.experiments import COLUMNS, TIME_COLUMNS, Sweep, load_results
 
 REPEATS = 2  # alternating runs of the local-process and Dask backends
+# Dask's worker profiler samples every thread 100 times a second; in a
+# single-worker test the same plans took 15-30 % more CPU with it on. The study
+# runs on workers started without it, and once with Dask's defaults, to show
+# what it costs in the whole study (little: most of the gap is elsewhere).
+QUIET_WORKERS = {"distributed.worker.profile.enabled": False}
 
 
 class MemoryWatch:
@@ -111,6 +116,7 @@ def _run(table: Table, label: str, sweep: Sweep, out: Path, workers: int, **kw) 
 
 
 def main(quick: bool = False) -> None:
+    from dask import config as dask_config
     from dask.distributed import Client, LocalCluster
 
     runs = 3 if quick else 30
@@ -125,19 +131,26 @@ def main(quick: bool = False) -> None:
     # Local processes and Dask take turns, twice, and each keeps its faster
     # run: on a shared machine a single run of either can be slowed by others.
     local_times, dask_times, startup = [], [], 0.0
+
+    def on_dask(label: str, config: dict) -> tuple[float, object]:
+        nonlocal startup
+        # loky keeps its idle workers for reuse; they would count in Dask's memory
+        get_reusable_executor().shutdown(wait=True)
+        t0 = time.perf_counter()
+        with dask_config.set(config), LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                protocol="tcp", dashboard_address=None) as cluster, Client(cluster) as client:
+            startup = time.perf_counter() - t0
+            return _run(table, label, sweep, tmp / "dask.parquet", 2, client=client)
+
     for rep in range(REPEATS):
         t2, local = _run(table, f"local processes (joblib loky, n_jobs=2), run {rep + 1}", sweep,
                          tmp / "local.csv", 2, n_jobs=2)
         local_times.append(t2)
-        # loky keeps its idle workers for reuse; they would count in Dask's memory
-        get_reusable_executor().shutdown(wait=True)
-        t0 = time.perf_counter()
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          protocol="tcp", dashboard_address=None) as cluster, Client(cluster) as client:
-            startup = time.perf_counter() - t0
-            td, dask = _run(table, f"Dask LocalCluster (2 workers x 1 thread), run {rep + 1}", sweep,
-                            tmp / "dask.parquet", 2, client=client)
+        td, dask = on_dask(f"Dask LocalCluster (2 workers x 1 thread, profiler off), run {rep + 1}",
+                           QUIET_WORKERS)
         dask_times.append(td)
+    t_default, _ = on_dask("Dask LocalCluster (2 workers x 1 thread, Dask's defaults)", {})
     t2, td = min(local_times), min(dask_times)
 
     cols = [c for c in COLUMNS if c not in TIME_COLUMNS]
@@ -156,7 +169,9 @@ def main(quick: bool = False) -> None:
         f"Dask overhead against local processes: {100 * overhead:+.1f} % (target <= +10 %), the "
         f"faster of {REPEATS} alternating runs of each ({', '.join(f'{t:.0f}' for t in local_times)} s "
         f"local, {', '.join(f'{t:.0f}' for t in dask_times)} s Dask); cluster start-up "
-        f"{startup:.1f} s, not counted. Speed-up and the 2-worker time use the faster local run.",
+        f"{startup:.1f} s, not counted. Speed-up and the 2-worker time use the faster local run. "
+        f"Workers started with {QUIET_WORKERS} (Dask's worker profiler off); with Dask's "
+        f"defaults one run took {t_default:.0f} s ({100 * (t_default / t2 - 1):+.1f} %).",
         f"Same rows (all but the measured times) on the three backends: {same}.",
         "cpu_busy: CPU seconds used by this process and its workers per wall-clock second "
         "(1 worker: at most 1, 2 workers: at most 2). On a shared machine other jobs take cores "
