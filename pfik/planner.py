@@ -861,14 +861,13 @@ class _Candidate:
     ruled_out: RuledOut | None = None
 
 
-def _taut_check(tmap: Any, chain: Chain, initial: FloatArray, index: int,
+def _taut_check(tmap: Any, chain: Chain, joints: FloatArray, index: int,
                 optimal: FloatArray, targets: FloatArray) -> RuledOut | None:
-    """Why the arm cannot follow these targets from ``initial`` (None when it may)."""
+    """Why the arm, starting with its ``joints`` at R_0, cannot follow ``targets`` (None when it may)."""
     from pfik.freespace import taut_lengths
 
     # The arm at R_0 as a curve from the base, then the targets: consecutive
     # targets lie on the optimal path, whose pieces are free.
-    joints = chain.joint_positions(initial)
     curve = np.vstack([joints, targets])
     stops = range(len(joints), len(curve))
     needed = taut_lengths(tmap, curve, stops)
@@ -889,6 +888,7 @@ def _candidates(tmap: Any, paths: Sequence[Any], scene: Scene, params: PlanParam
     from pfik.freespace import optimal_path, partition
 
     start = scene.chain.end_effector(scene.initial)
+    joints = scene.chain.joint_positions(scene.initial)
 
     out: list[_Candidate] = []
     size = float(np.ptp(np.reshape(tmap.bounds, (2, 2)), axis=0).max())
@@ -908,7 +908,7 @@ def _candidates(tmap: Any, paths: Sequence[Any], scene: Scene, params: PlanParam
         ruled_out = None
         if params.taut_check:
             with _timer(timings, "graph"):
-                ruled_out = _taut_check(tmap, scene.chain, scene.initial, index, opt, targets)
+                ruled_out = _taut_check(tmap, scene.chain, joints, index, opt, targets)
         out.append(_Candidate(index, np.asarray(path.points, dtype=float), opt, targets,
                               ruled_out))
     return out
@@ -998,8 +998,8 @@ def plan(
                free_space: FreeSpace | None = None,
                ruled_out: tuple[RuledOut, ...] = ()) -> PlanResult:
         timings["total"] = time.perf_counter() - t_start
-        return replace(_result(scene, params, reason, message, tried, timings, seed, free_space),
-                       ruled_out=ruled_out)
+        return _result(scene, params, reason, message, tried, timings, seed, free_space,
+                       ruled_out)
 
     # beyond_reach needs no map: the goal lies outside the ring the arm sweeps.
     if not within_reach(chain, goal, params.epsilon):
@@ -1143,7 +1143,7 @@ def _parameters(parameters: PlanParameters | None, options: dict[str, Any]) -> P
 
 def _result(scene: Scene, params: PlanParameters, reason: str, message: str,
             tried: Sequence[Trajectory], timings: dict[str, float], seed: int | None,
-            free_space: FreeSpace | None) -> PlanResult:
+            free_space: FreeSpace | None, ruled_out: tuple[RuledOut, ...]) -> PlanResult:
     """Assemble the result: the chosen trajectory, or the attempt that ended closest."""
     chain, goal = scene.chain, scene.goal
     marked = [i for i, t in enumerate(tried) if t.marked]
@@ -1169,7 +1169,7 @@ def _result(scene: Scene, params: PlanParameters, reason: str, message: str,
         scene=scene, reached=chosen is not None, reason=reason, configurations=q,
         trajectories=tuple(tried), chosen=chosen, best=best, final_distance=final,
         best_distance=best_distance, stuck=stuck, timings=dict(timings), parameters=params,
-        message=message, seed=seed, free_space=free_space,
+        message=message, seed=seed, free_space=free_space, ruled_out=ruled_out,
     )
 
 
