@@ -19,81 +19,91 @@ third of the runs with the peak over the whole study.
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import psutil
 from _harness import RESULTS, Table
 
-from pfik.experiments import COLUMNS, TIME_COLUMNS, Sweep, load_results
+from pfik.experiments import COLUMNS, TIME_COLUMNS, WORKER_CONFIG, Sweep, load_results, local_cluster
 
 REPEATS = 2  # alternating runs of the local-process and Dask backends
-# Dask's worker profiler samples every thread 100 times a second; in a
-# single-worker test the same plans took 15-30 % more CPU with it on. The study
-# runs on workers started without it, and once with Dask's defaults, to show
-# what it costs in the whole study (little: most of the gap is elsewhere).
-QUIET_WORKERS = {"distributed.worker.profile.enabled": False}
 
 
-class MemoryWatch:
-    """Peak resident memory (MB) of this process and its children, against rows written."""
+def _watch(parent: int, rows_file: str, every: float, conn) -> None:
+    """Sample the memory of ``parent`` and its children until told to stop, then send the samples."""
+    me = os.getpid()
+    samples: list[tuple[int, float]] = []
+    cpu_first: dict[int, float] = {}
+    cpu_last: dict[int, float] = {}
 
-    def __init__(self, out: Path, every: float = 0.1) -> None:
-        self.out = out
-        self.every = every
-        self.samples: list[tuple[int, float]] = []  # (rows on disk, MB)
-        # CPU seconds of each process at first and last sight: how busy the
-        # workers really were (a shared machine can starve them).
-        self.cpu_first: dict[int, float] = {}
-        self.cpu_last: dict[int, float] = {}
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._watch, daemon=True)
-
-    def _rss(self) -> float:
-        me = psutil.Process()
-        total = 0
-        for proc in [me, *me.children(recursive=True)]:
-            try:
-                with proc.oneshot():
-                    total += proc.memory_info().rss
-                    t = proc.cpu_times()
-                    cpu = t.user + t.system
-            except psutil.Error:
-                continue
-            self.cpu_first.setdefault(proc.pid, cpu)
-            self.cpu_last[proc.pid] = cpu
-        return total / 2**20
-
-    def cpu_seconds(self) -> float:
-        """CPU seconds used by this process and its children while watched."""
-        return sum(self.cpu_last[p] - self.cpu_first[p] for p in self.cpu_last)
-
-    def _rows(self) -> int:
+    def rows() -> int:
         try:
-            with open(self.out, "rb") as fh:
+            with open(rows_file, "rb") as fh:
                 return max(0, sum(1 for _ in fh) - 1)
         except OSError:
             return 0
 
-    def _watch(self) -> None:
-        n = 0
-        while not self._stop.is_set():
-            n += 1
-            # Counting the rows costs more than the RSS: every 5th sample is enough.
-            rows = self._rows() if n % 5 == 0 or not self.samples else self.samples[-1][0]
-            self.samples.append((rows, self._rss()))
-            self._stop.wait(self.every)
+    def rss() -> float:
+        root = psutil.Process(parent)
+        total = 0
+        for proc in [root, *root.children(recursive=True)]:
+            if proc.pid == me:
+                continue
+            try:
+                with proc.oneshot():
+                    total += proc.memory_info().rss
+                    t = proc.cpu_times()
+            except psutil.Error:
+                continue
+            cpu_first.setdefault(proc.pid, t.user + t.system)
+            cpu_last[proc.pid] = t.user + t.system
+        return total / 2**20
+
+    n = 0
+    while not conn.poll(every):
+        n += 1
+        # Counting the rows costs more than the RSS: every 5th sample is enough.
+        samples.append((rows() if n % 5 == 1 else samples[-1][0], rss()))
+    samples.append((rows(), rss()))
+    conn.send((samples, sum(cpu_last[p] - cpu_first[p] for p in cpu_last)))
+
+
+class MemoryWatch:
+    """Peak resident memory (MB) of this process and its children, against rows written.
+
+    The sampling runs in a process of its own: a sampling thread in this
+    process would wake every 0.1 s and take the GIL from the plans of the
+    serial run (they took 24 % longer beside it), which would flatter the
+    speed-up of the parallel runs.
+    """
+
+    def __init__(self, out: Path, every: float = 0.1) -> None:
+        # A Parquet file is written at the end; its rows accumulate in a journal.
+        self.rows_file = out.with_name(out.name + ".partial.csv") if out.suffix == ".parquet" else out
+        self.every = every
+        self.samples: list[tuple[int, float]] = []  # (rows on disk, MB)
+        self.cpu = 0.0
 
     def __enter__(self) -> MemoryWatch:
-        self._thread.start()
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_watch, args=(os.getpid(), str(self.rows_file), self.every, child),
+                                 daemon=True)
+        self._proc.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join()
-        self.samples.append((self._rows(), self._rss()))
+        self._conn.send("stop")
+        self.samples, self.cpu = self._conn.recv()
+        self._proc.join()
+
+    def cpu_seconds(self) -> float:
+        """CPU seconds used by this process and its children while watched (not the watcher)."""
+        return self.cpu
 
     def peak(self, upto_rows: int | None = None) -> float:
         vals = [mb for rows, mb in self.samples if upto_rows is None or rows <= upto_rows]
@@ -109,6 +119,7 @@ def _run(table: Table, label: str, sweep: Sweep, out: Path, workers: int, **kw) 
     peak = watch.peak()
     table.add(backend=label, workers=workers, runs=len(df), seconds=seconds,
               runs_per_s=len(df) / seconds, cpu_busy=watch.cpu_seconds() / seconds,
+              plan_seconds=float(df["wall_time"].sum()),
               peak_rss_mb=peak, rss_first_third_mb=third,
               rss_growth_mb=peak - third, reached=int(df["reached"].sum()),
               collisions=int(df["collisions"].sum()))
@@ -116,9 +127,6 @@ def _run(table: Table, label: str, sweep: Sweep, out: Path, workers: int, **kw) 
 
 
 def main(quick: bool = False) -> None:
-    from dask import config as dask_config
-    from dask.distributed import Client, LocalCluster
-
     runs = 3 if quick else 30
     sweep = Sweep.figure3(runs=runs)
     table = Table("sweep", f"Figure-3 study: {len(sweep)} plans ({sweep!r})")
@@ -132,14 +140,12 @@ def main(quick: bool = False) -> None:
     # run: on a shared machine a single run of either can be slowed by others.
     local_times, dask_times, startup = [], [], 0.0
 
-    def on_dask(label: str, config: dict) -> tuple[float, object]:
+    def on_dask(label: str, config: dict | None) -> tuple[float, object]:
         nonlocal startup
         # loky keeps its idle workers for reuse; they would count in Dask's memory
         get_reusable_executor().shutdown(wait=True)
         t0 = time.perf_counter()
-        with dask_config.set(config), LocalCluster(
-                n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                protocol="tcp", dashboard_address=None) as cluster, Client(cluster) as client:
+        with local_cluster(2, config=config) as client:
             startup = time.perf_counter() - t0
             return _run(table, label, sweep, tmp / "dask.parquet", 2, client=client)
 
@@ -147,8 +153,8 @@ def main(quick: bool = False) -> None:
         t2, local = _run(table, f"local processes (joblib loky, n_jobs=2), run {rep + 1}", sweep,
                          tmp / "local.csv", 2, n_jobs=2)
         local_times.append(t2)
-        td, dask = on_dask(f"Dask LocalCluster (2 workers x 1 thread, profiler off), run {rep + 1}",
-                           QUIET_WORKERS)
+        td, dask = on_dask(f"Dask LocalCluster (2 workers x 1 thread, WORKER_CONFIG), run {rep + 1}",
+                           None)
         dask_times.append(td)
     t_default, _ = on_dask("Dask LocalCluster (2 workers x 1 thread, Dask's defaults)", {})
     t2, td = min(local_times), min(dask_times)
@@ -170,13 +176,16 @@ def main(quick: bool = False) -> None:
         f"faster of {REPEATS} alternating runs of each ({', '.join(f'{t:.0f}' for t in local_times)} s "
         f"local, {', '.join(f'{t:.0f}' for t in dask_times)} s Dask); cluster start-up "
         f"{startup:.1f} s, not counted. Speed-up and the 2-worker time use the faster local run. "
-        f"Workers started with {QUIET_WORKERS} (Dask's worker profiler off); with Dask's "
+        f"Workers started with pfik.experiments.WORKER_CONFIG {WORKER_CONFIG}; with Dask's "
         f"defaults one run took {t_default:.0f} s ({100 * (t_default / t2 - 1):+.1f} %).",
         f"Same rows (all but the measured times) on the three backends: {same}.",
         "cpu_busy: CPU seconds used by this process and its workers per wall-clock second "
         "(1 worker: at most 1, 2 workers: at most 2). On a shared machine other jobs take cores "
         "away; a 2-worker run with cpu_busy well below 2 was starved, not slowed by pfik, and its "
         "speed-up is a lower bound of what 2 free cores give.",
+        "plan_seconds: the planner's own wall-clock time summed over the rows (measured inside "
+        "the worker): where it grows from one backend to another, the plans themselves ran "
+        "slower there, not the scheduling around them.",
         f"Times are wall-clock seconds of Sweep.run, rows written to CSV/Parquet as each run "
         f"finished ({tmp}).",
     ]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -24,11 +25,14 @@ from pfik.experiments import (
     PAPER_RANGES,
     PARAMETERS,
     TIME_COLUMNS,
+    WORKER_CONFIG,
+    WORKER_ENVIRONMENT,
     ResultWriter,
     Sweep,
     SweepError,
     deviation,
     load_results,
+    local_cluster,
     one_at_a_time_settings,
     parse_param,
     parse_values,
@@ -354,6 +358,57 @@ def test_local_processes_and_dask_cluster_give_the_same_rows(local_rows):
     assert (local["collisions"] == 0).all()
     # The times are measured, not copied: they differ from one backend to another.
     assert not np.array_equal(local["wall_time"], serial["wall_time"])
+
+
+def _worker_settings() -> list:
+    import dask
+    import distributed  # noqa: F401  (loads Dask's defaults for the distributed keys)
+
+    return [dask.config.get(key) for key in WORKER_CONFIG]
+
+
+def test_local_cluster_starts_workers_with_worker_config(local_rows):
+    import dask
+    import distributed  # noqa: F401
+
+    sweep, local = local_rows
+    tick = dask.config.get("distributed.admin.tick.interval")
+    with local_cluster(2) as client:  # worker processes, as on a real cluster
+        assert len(client.scheduler_info()["workers"]) == 2
+        settings = client.run(_worker_settings)
+        rows = sweep.run(client=client, progress=False)
+    assert list(settings.values()) == [list(WORKER_CONFIG.values())] * 2
+    same_rows(local, rows)
+    # The settings were for the cluster's workers, not for the caller.
+    assert dask.config.get("distributed.admin.tick.interval") == tick
+
+
+def test_local_cluster_with_dask_defaults():
+    import dask
+    import distributed  # noqa: F401
+
+    defaults = [dask.config.get(key) for key in WORKER_CONFIG]
+    assert defaults != list(WORKER_CONFIG.values())
+    with local_cluster(1, config={}, processes=False) as client:
+        assert list(client.run(_worker_settings).values()) == [defaults]
+
+
+def test_worker_environment_is_read_back_by_dask_as_worker_config():
+    import dask.config
+
+    parsed = dask.config.collect_env(WORKER_ENVIRONMENT)
+    assert [dask.config.get(key, config=parsed) for key in WORKER_CONFIG] == list(WORKER_CONFIG.values())
+    assert WORKER_ENVIRONMENT["DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL"] == "200ms"
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    ({"n_workers": 0}, "n_workers: expected a positive integer, got 0"),
+    ({"n_workers": True}, "n_workers: expected a positive integer, got True"),
+    ({"n_workers": 2, "threads_per_worker": 1.5}, "threads_per_worker: expected a positive integer, got 1.5"),
+])
+def test_local_cluster_rejects_bad_sizes(options, message):
+    with pytest.raises(SweepError, match=f"^{re.escape(message)}$"), local_cluster(**options):
+        pass
 
 
 def test_unreachable_scheduler_is_reported(monkeypatch):

@@ -12,6 +12,9 @@ proximity to the optimal path plotted against each parameter (figure 3).
   plans a row again from its recorded seed.
 * :func:`parse_param`, :func:`parse_values` -- value specs such as
   ``particles=5:30:5``.
+* :func:`local_cluster`, :data:`WORKER_CONFIG` -- a Dask cluster on this
+  machine, and the worker settings that keep Dask's own timers from slowing
+  the runs (:mod:`pfik.experiments.cluster`).
 * :func:`summarize` -- median and quartiles of a measure against a parameter.
 * :func:`pfik.viz.experiments.figure3` -- the figure.
 * ``pfik sweep`` -- the same from the command line.
@@ -28,6 +31,7 @@ Examples
 {'particles': [5, 10], 'median': [1.0, 1.0], 'n': [3, 3]}
 """
 
+from pfik.experiments.cluster import WORKER_CONFIG, WORKER_ENVIRONMENT, local_cluster
 from pfik.experiments.grid import (
     BASELINE,
     OPTIONAL,
@@ -61,6 +65,8 @@ __all__ = [
     "PAPER_RANGES",
     "PARAMETERS",
     "TIME_COLUMNS",
+    "WORKER_CONFIG",
+    "WORKER_ENVIRONMENT",
     "ResultWriter",
     "Run",
     "Sweep",
@@ -68,6 +74,7 @@ __all__ = [
     "deviation",
     "grid_settings",
     "load_results",
+    "local_cluster",
     "one_at_a_time_settings",
     "parse_param",
     "parse_values",

@@ -56,10 +56,17 @@ from pfik.scene import Scene
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-__all__ = ["CONNECT_TIMEOUT", "Run", "Sweep", "reachable_scenes", "seeds_for"]
+__all__ = ["CONNECT_TIMEOUT", "DASK_BATCH", "Run", "Sweep", "reachable_scenes", "seeds_for"]
 
 #: How long to wait for a Dask scheduler given by address, seconds.
 CONNECT_TIMEOUT = 10.0
+
+#: Runs per Dask task. A task of one run (about 50 ms) costs the scheduler,
+#: the client and the worker's event loop about as much as the run itself, and
+#: each of their wake-ups preempts a run; 8 runs per task cut the preemptions
+#: of the thread running the plans from 58 to 35 per run (more runs per task
+#: did not cut them further). The rows of a task reach the file when it ends.
+DASK_BATCH = 8
 
 
 def seeds_for(seed: int, runs: int) -> list[int]:
@@ -339,8 +346,9 @@ class Sweep:
             all its workers.
         scheduler : str, optional
             Address of a Dask scheduler (``tcp://HOST:PORT``): the runs go to
-            its workers through joblib's Dask backend. The workers need pfik
-            installed.
+            its workers through joblib's Dask backend, ``DASK_BATCH`` (8) runs
+            per Dask task. The workers need pfik installed; see
+            :mod:`pfik.experiments.cluster` for the settings to start them with.
         client : dask.distributed.Client, optional
             An existing Dask client to run on instead.
         resume : bool
@@ -409,8 +417,8 @@ def _execute_all(tasks: Iterator[tuple[Any, ...]], n_jobs: int, scheduler: str |
     """Rows as the runs finish, from joblib's loky or Dask backend."""
     import joblib
 
-    # One run per batch: a row reaches the file as soon as its run ends, and a
-    # lost worker loses at most the runs it was doing.
+    # Locally one run per batch: a row reaches the file as soon as its run
+    # ends, and a lost worker loses at most the runs it was doing.
     options = {"return_as": "generator_unordered", "batch_size": 1}
     if scheduler is None and client is None:
         parallel = joblib.Parallel(n_jobs=n_jobs, backend="loky" if n_jobs != 1 else None,
@@ -430,7 +438,7 @@ def _execute_all(tasks: Iterator[tuple[Any, ...]], n_jobs: int, scheduler: str |
             raise SweepError("scheduler", f"could not connect to {scheduler!r} ({err})") from None
     try:
         with joblib.parallel_config(backend="dask", client=client):
-            parallel = joblib.Parallel(n_jobs=-1, **options)
+            parallel = joblib.Parallel(n_jobs=-1, **{**options, "batch_size": DASK_BATCH})
             yield from parallel(joblib.delayed(_execute)(*t) for t in tasks)
     finally:
         if own is not None:
