@@ -29,6 +29,7 @@ import psutil
 from _harness import RESULTS, Table
 
 from pfik.experiments import COLUMNS, TIME_COLUMNS, WORKER_CONFIG, Sweep, load_results, local_cluster
+from pfik.experiments.store import _journal, results_format
 
 REPEATS = 2  # alternating runs of the local-process and Dask backends
 
@@ -77,13 +78,14 @@ class MemoryWatch:
 
     The sampling runs in a process of its own: a sampling thread in this
     process would wake every 0.1 s and take the GIL from the plans of the
-    serial run (they took 24 % longer beside it), which would flatter the
-    speed-up of the parallel runs.
+    serial run (their summed time was 267 s beside such a thread, 192 s
+    without, in two runs of the full study), which would flatter the speed-up
+    of the parallel runs.
     """
 
     def __init__(self, out: Path, every: float = 0.1) -> None:
         # A Parquet file is written at the end; its rows accumulate in a journal.
-        self.rows_file = out.with_name(out.name + ".partial.csv") if out.suffix == ".parquet" else out
+        self.rows_file = _journal(out) if results_format(out) == "parquet" else out
         self.every = every
         self.samples: list[tuple[int, float]] = []  # (rows on disk, MB)
         self.cpu = 0.0

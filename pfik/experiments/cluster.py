@@ -50,7 +50,7 @@ from typing import Any
 
 from pfik.experiments.grid import SweepError
 
-__all__ = ["WORKER_CONFIG", "WORKER_ENVIRONMENT", "local_cluster"]
+__all__ = ["WORKER_CONFIG", "WORKER_ENVIRONMENT", "local_cluster", "require_distributed"]
 
 #: Dask configuration for workers running pfik sweeps (``dask.config`` keys).
 WORKER_CONFIG: dict[str, Any] = {
@@ -74,6 +74,16 @@ def _environment_name(key: str) -> str:
 #: or by a cluster manager, e.g. ``DASK_DISTRIBUTED__ADMIN__TICK__INTERVAL=200ms``.
 WORKER_ENVIRONMENT: dict[str, str] = {
     _environment_name(key): str(value) for key, value in WORKER_CONFIG.items()}
+
+
+def require_distributed(what: str) -> Any:
+    """``dask.distributed``, or a :class:`SweepError` saying that ``what`` needs it."""
+    try:
+        import dask.distributed
+    except ImportError:
+        raise SweepError("scheduler", f"{what} needs dask.distributed "
+                         "(pip install 'dask[distributed]')") from None
+    return dask.distributed
 
 
 @contextmanager
@@ -108,17 +118,13 @@ def local_cluster(n_workers: int = 2, *, threads_per_worker: int = 1,
     for name, value in (("n_workers", n_workers), ("threads_per_worker", threads_per_worker)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise SweepError(name, f"expected a positive integer, got {value!r}")
-    try:
-        import dask
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        raise SweepError("scheduler", "a local Dask cluster needs dask.distributed "
-                         "(pip install 'dask[distributed]')") from None
+    distributed = require_distributed("a local Dask cluster")
+    import dask
     # TCP on loopback, as a real cluster talks (in-process workers would default to inproc://).
     options = {"processes": True, "host": "127.0.0.1", "protocol": "tcp", "dashboard_address": None,
                **cluster_options}
     # Workers take their settings from the configuration in force when they start.
-    with dask.config.set(WORKER_CONFIG if config is None else config), LocalCluster(
+    with dask.config.set(WORKER_CONFIG if config is None else config), distributed.LocalCluster(
             n_workers=n_workers, threads_per_worker=threads_per_worker, **options) as cluster, \
-            Client(cluster, set_as_default=False) as client:
+            distributed.Client(cluster, set_as_default=False) as client:
         yield client

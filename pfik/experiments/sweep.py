@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pfik.experiments.cluster import require_distributed
 from pfik.experiments.grid import (
     BASELINE,
     PAPER_RANGES,
@@ -419,26 +420,21 @@ def _execute_all(tasks: Iterator[tuple[Any, ...]], n_jobs: int, scheduler: str |
 
     # Locally one run per batch: a row reaches the file as soon as its run
     # ends, and a lost worker loses at most the runs it was doing.
-    options = {"return_as": "generator_unordered", "batch_size": 1}
     if scheduler is None and client is None:
         parallel = joblib.Parallel(n_jobs=n_jobs, backend="loky" if n_jobs != 1 else None,
-                                   **options)
+                                   return_as="generator_unordered", batch_size=1)
         yield from parallel(joblib.delayed(_execute)(*t) for t in tasks)
         return
     own = None
     if client is None:
+        distributed = require_distributed("running on a Dask cluster")
         try:
-            from dask.distributed import Client
-        except ImportError:
-            raise SweepError("scheduler", "running on a Dask cluster needs dask.distributed "
-                             "(pip install 'dask[distributed]')") from None
-        try:
-            own = client = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
+            own = client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as err:
             raise SweepError("scheduler", f"could not connect to {scheduler!r} ({err})") from None
     try:
         with joblib.parallel_config(backend="dask", client=client):
-            parallel = joblib.Parallel(n_jobs=-1, **{**options, "batch_size": DASK_BATCH})
+            parallel = joblib.Parallel(n_jobs=-1, return_as="generator_unordered", batch_size=DASK_BATCH)
             yield from parallel(joblib.delayed(_execute)(*t) for t in tasks)
     finally:
         if own is not None:
