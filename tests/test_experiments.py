@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from independent_checker import IndependentChecker
 
 import pfik
@@ -30,6 +32,7 @@ from pfik.experiments import (
     ResultWriter,
     Sweep,
     SweepError,
+    batch_sizes,
     deviation,
     load_results,
     local_cluster,
@@ -358,6 +361,43 @@ def test_local_processes_and_dask_cluster_give_the_same_rows(local_rows):
     assert (local["collisions"] == 0).all()
     # The times are measured, not copied: they differ from one backend to another.
     assert not np.array_equal(local["wall_time"], serial["wall_time"])
+
+
+def test_schedule_starts_every_run_once_with_the_settings_taking_turns():
+    sweep = Sweep.grid([REACHABLE, UNREACHABLE], {"particles": [5, 10, 15]}, runs=4)
+    started = list(sweep.schedule())
+    assert sorted(r.key for r in started) == sorted(r.key for r in sweep.runs())
+    assert len({r.key for r in started}) == len(sweep) == 24
+    first = started[:3]  # run 0 of each setting before run 1 of any
+    assert [(r.scene, r.run, r.params["particles"]) for r in first] == [
+        (REACHABLE, 0, 5), (REACHABLE, 0, 10), (REACHABLE, 0, 15)]
+    assert started[3].run == 1
+
+
+@given(st.integers(0, 3000), st.integers(0, 64), st.integers(1, 16))
+def test_batch_sizes_share_out_every_run_and_shrink_to_one(runs, workers, largest):
+    sizes = batch_sizes(runs, workers, largest)
+    assert sum(sizes) == runs
+    assert all(1 <= s <= largest for s in sizes)
+    assert sizes == sorted(sizes, reverse=True)
+    if runs:
+        assert sizes[-1] == 1
+        # Half an even share at most, so no task outlasts what the others still have.
+        left = runs
+        for s in sizes:
+            assert s == 1 or s <= left / (2 * max(1, workers))
+            left -= s
+
+
+def test_dask_gets_the_runs_in_shrinking_batches():
+    from dask.distributed import get_task_stream
+
+    sweep = Sweep(UNREACHABLE, [{"particles": p} for p in (5, 10, 15, 20, 25)], runs=8)
+    with local_cluster(2, processes=False) as client, get_task_stream(client) as stream:
+        rows = sweep.run(client=client, progress=False)
+    assert len(rows) == 40
+    assert len(stream.data) == len(batch_sizes(40, 2)) == 14
+    same_rows(rows, sweep.run(progress=False))
 
 
 def _worker_settings() -> list:

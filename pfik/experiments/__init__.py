@@ -55,7 +55,7 @@ from pfik.experiments.run import (
 )
 from pfik.experiments.store import COLUMNS, ResultWriter, load_results
 from pfik.experiments.summary import summarize
-from pfik.experiments.sweep import Run, Sweep, reachable_scenes, seeds_for
+from pfik.experiments.sweep import Run, Sweep, batch_sizes, reachable_scenes, seeds_for
 
 __all__ = [
     "BASELINE",
@@ -71,6 +71,7 @@ __all__ = [
     "Run",
     "Sweep",
     "SweepError",
+    "batch_sizes",
     "deviation",
     "grid_settings",
     "load_results",

@@ -57,17 +57,55 @@ from pfik.scene import Scene
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-__all__ = ["CONNECT_TIMEOUT", "DASK_BATCH", "Run", "Sweep", "reachable_scenes", "seeds_for"]
+__all__ = ["CONNECT_TIMEOUT", "DASK_BATCH", "Run", "Sweep", "batch_sizes", "reachable_scenes",
+           "seeds_for"]
 
 #: How long to wait for a Dask scheduler given by address, seconds.
 CONNECT_TIMEOUT = 10.0
 
-#: Runs per Dask task. A task of one run (about 50 ms) costs the scheduler,
-#: the client and the worker's event loop about as much as the run itself, and
-#: each of their wake-ups preempts a run; 8 runs per task cut the preemptions
-#: of the thread running the plans from 58 to 35 per run (more runs per task
-#: did not cut them further). The rows of a task reach the file when it ends.
+#: Most runs per Dask task. A task of one run (about 50 ms) costs the
+#: scheduler, the client and the worker's event loop about as much as the run
+#: itself, and each of their wake-ups preempts a run; 8 runs per task cut the
+#: preemptions of the thread running the plans from 58 to 35 per run (more
+#: runs per task did not cut them further). Towards the end of a sweep the
+#: tasks get smaller (see :func:`batch_sizes`). The rows of a task reach the
+#: file when it ends.
 DASK_BATCH = 8
+
+
+def batch_sizes(runs: int, workers: int, largest: int = DASK_BATCH) -> list[int]:
+    """How many runs each task gets: ``largest`` at first, shrinking to 1 at the end.
+
+    Each task takes half of an even share of the runs still to go (a
+    "guided" schedule, after Polychronopoulos and Kuck 1987), at most
+    ``largest`` and at least one. With fixed batches of 8 runs (about 0.8 s) a sweep
+    ends with one worker finishing its last task while the others have
+    nothing left to do; here the last tasks are single runs and the workers
+    finish within a run of each other.
+
+    Parameters
+    ----------
+    runs : int
+        Runs to share out.
+    workers : int
+        Worker threads of the cluster.
+    largest : int
+        Most runs per task.
+
+    Examples
+    --------
+    >>> batch_sizes(40, 2)
+    [8, 8, 6, 4, 3, 2, 2, 1, 1, 1, 1, 1, 1, 1]
+    >>> sum(batch_sizes(1000, 2)), batch_sizes(1000, 2)[:3]
+    (1000, [8, 8, 8])
+    """
+    sizes = []
+    left = runs
+    while left > 0:
+        size = max(1, min(largest, left // (2 * max(1, workers))))
+        sizes.append(size)
+        left -= size
+    return sizes
 
 
 def seeds_for(seed: int, runs: int) -> list[int]:
@@ -153,6 +191,11 @@ def _execute(scene: Scene, label: str, cache_key: str, run: int, seed: int,
     row = run_one(scene, params, seed, label=label, cache_key=cache_key)
     row["run"] = run
     return row
+
+
+def _execute_batch(tasks: list[tuple[Any, ...]]) -> list[dict[str, Any]]:
+    """Several runs in one task (for Dask), their rows in order."""
+    return [_execute(*t) for t in tasks]
 
 
 class Sweep:
@@ -290,10 +333,31 @@ class Sweep:
                 f"{', '.join(self.varied) or 'nothing'})")
 
     def runs(self) -> Iterator[Run]:
-        """Every run, scene by scene, setting by setting, run index fastest."""
+        """Every run, scene by scene, setting by setting, run index fastest (the results' order)."""
         for label in self.labels:
             for s in self.settings:
                 for k, seed in enumerate(self.seeds):
+                    yield Run(label, k, seed, s)
+
+    def schedule(self) -> Iterator[Run]:
+        """Every run in the order they are started: scene by scene, run index, then setting.
+
+        The settings take turns, so that a slow stretch of the machine (another
+        job, a laptop cooling down) falls on all of them alike rather than on
+        the one whose runs were going at the time: comparisons between settings,
+        which is what a sweep is for, stay fair. On a shared 2-core machine the
+        median time of one setting run as a block varied by up to 2 times
+        between two runs of the same study, for the same work.
+
+        Examples
+        --------
+        >>> sweep = Sweep.grid("far_goal", {"particles": [5, 10]}, runs=2)
+        >>> [(r.run, r.params["particles"]) for r in sweep.schedule()]
+        [(0, 5), (0, 10), (1, 5), (1, 10)]
+        """
+        for label in self.labels:
+            for k, seed in enumerate(self.seeds):
+                for s in self.settings:
                     yield Run(label, k, seed, s)
 
     def _tasks(self, runs: Iterable[Run]) -> Iterator[tuple[Any, ...]]:
@@ -336,6 +400,9 @@ class Sweep:
     ) -> pd.DataFrame:
         """Plan every run and return the results table.
 
+        The runs start in the order of :meth:`schedule` (the settings taking
+        turns); the table comes back in the order of :meth:`runs`.
+
         Parameters
         ----------
         out : str or Path, optional
@@ -347,8 +414,8 @@ class Sweep:
             all its workers.
         scheduler : str, optional
             Address of a Dask scheduler (``tcp://HOST:PORT``): the runs go to
-            its workers through joblib's Dask backend, ``DASK_BATCH`` (8) runs
-            per Dask task. The workers need pfik installed; see
+            its workers through joblib's Dask backend, up to ``DASK_BATCH`` (8)
+            runs per Dask task (:func:`batch_sizes`). The workers need pfik installed; see
             :mod:`pfik.experiments.cluster` for the settings to start them with.
         client : dask.distributed.Client, optional
             An existing Dask client to run on instead.
@@ -381,7 +448,7 @@ class Sweep:
         writer = ResultWriter(out, resume=resume, overwrite=overwrite) if out is not None else None
         rows: list[dict[str, Any]] = []
         done = self._done(writer.existing) if writer is not None else set()
-        todo = (r for r in self.runs() if r.key not in done)
+        todo = (r for r in self.schedule() if r.key not in done)
         bar = _progress_bar(len(self), len(done), progress)
         reached = collisions = 0
         try:
@@ -433,9 +500,16 @@ def _execute_all(tasks: Iterator[tuple[Any, ...]], n_jobs: int, scheduler: str |
         except (OSError, TimeoutError, ValueError) as err:
             raise SweepError("scheduler", f"could not connect to {scheduler!r} ({err})") from None
     try:
+        todo = list(tasks)
+        workers = sum(client.nthreads().values())
+        batches, start = [], 0
+        for size in batch_sizes(len(todo), workers):
+            batches.append(todo[start:start + size])
+            start += size
         with joblib.parallel_config(backend="dask", client=client):
-            parallel = joblib.Parallel(n_jobs=-1, return_as="generator_unordered", batch_size=DASK_BATCH)
-            yield from parallel(joblib.delayed(_execute)(*t) for t in tasks)
+            parallel = joblib.Parallel(n_jobs=-1, return_as="generator_unordered", batch_size=1)
+            for rows in parallel(joblib.delayed(_execute_batch)(b) for b in batches):
+                yield from rows
     finally:
         if own is not None:
             own.close()
