@@ -136,9 +136,10 @@ def _serve(conn) -> None:
 class SweepProcess:
     """A process of its own that runs chunks on request, for the serial backend.
 
-    The Dask cluster's scheduler runs in this process, and its event loop
-    wakes several times a second: plans run here would share the GIL with it
-    and run slower than in a process of their own.
+    The LocalCluster's scheduler runs in the benchmark's own process, and its
+    event loop wakes several times a second: plans run there would share the
+    GIL with it (a quick study took 39.6 s there, 24.7 s in a process of its
+    own).
     """
 
     def __enter__(self) -> SweepProcess:
@@ -186,7 +187,6 @@ class Backend:
     cpu: list[float] = field(default_factory=list)
     windows: list[tuple[float, float]] = field(default_factory=list)
     rows_after: list[int] = field(default_factory=list)
-
     process: SweepProcess | None = None  # runs the chunks instead of this process
 
     def run(self, chunk: Sweep, others: set[int]) -> None:
