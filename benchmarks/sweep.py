@@ -186,7 +186,7 @@ class Backend:
     seconds: list[float] = field(default_factory=list)  # per chunk
     cpu: list[float] = field(default_factory=list)
     windows: list[tuple[float, float]] = field(default_factory=list)
-    rows_after: list[int] = field(default_factory=list)
+    rows_after: list[int] = field(default_factory=list)  # rows in the file after each chunk
     process: SweepProcess | None = None  # runs the chunks instead of this process
 
     def run(self, chunk: Sweep, others: set[int]) -> None:
@@ -207,7 +207,8 @@ class Backend:
         # loky spawns its workers in its first chunk: they are this backend's from then on.
         self.pids |= _descendants() - before - others
         self.cpu.append(_cpu_seconds(self.pids) - cpu0)
-        self.rows_after.append(len(load_results(self.out)))
+        # Every chunk plans all its runs (checked at the end): no need to read the file.
+        self.rows_after.append((self.rows_after[-1] if self.rows_after else 0) + len(chunk))
 
     def results(self, sweep: Sweep):
         return sweep.order(load_results(self.out))
@@ -316,6 +317,8 @@ def main(quick: bool = False) -> None:
     peak = max(r["peak_rss_mb"] for r in table.rows[:3])
     growth = max(r["workers_growth_mb"] for r in table.rows[:3])
     caller_growth = max(r["caller_growth_mb"] for r in table.rows[:3])
+    # Chunks run by this process, and the Dask-defaults cluster's warm-up.
+    sweeps_here = sum(len(b.seconds) for b in (local, dask, local_again, defaults)) + 1
     collisions = sum(r["collisions"] for r in table.rows)
     table.add(backend="targets", seconds=f"2 workers {t2:.0f} s (target <= 300 s)",
               runs_per_s=f"speed-up {speedup:.2f} (target >= 1.8)",
@@ -344,7 +347,7 @@ def main(quick: bool = False) -> None:
         "process, which hands out the runs and writes the rows; for the serial backend, the one "
         "process that plans); the growth columns compare the backend's first third of chunks "
         "with all of them. The workers, where the runs are planned, stay flat. This process grew "
-        f"by up to {caller_growth:.0f} MB over the 36 sweeps it ran. It also holds the "
+        f"by up to {caller_growth:.0f} MB over the {sweeps_here} sweeps it ran. It also holds the "
         "LocalCluster's Dask scheduler: in a separate check (20 sweeps of 150 runs each on "
         "loky and on a LocalCluster, from one process, under tracemalloc) the Python memory that "
         "kept growing was all held by distributed's scheduler, the task graphs it was sent "

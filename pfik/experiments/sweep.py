@@ -30,6 +30,7 @@ Examples
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import os
 import sys
@@ -501,11 +502,8 @@ def _execute_all(tasks: Iterator[tuple[Any, ...]], n_jobs: int, scheduler: str |
             raise SweepError("scheduler", f"could not connect to {scheduler!r} ({err})") from None
     try:
         todo = list(tasks)
-        workers = sum(client.nthreads().values())
-        batches, start = [], 0
-        for size in batch_sizes(len(todo), workers):
-            batches.append(todo[start:start + size])
-            start += size
+        ends = itertools.accumulate(batch_sizes(len(todo), sum(client.nthreads().values())), initial=0)
+        batches = [todo[a:b] for a, b in itertools.pairwise(ends)]
         with joblib.parallel_config(backend="dask", client=client):
             parallel = joblib.Parallel(n_jobs=-1, return_as="generator_unordered", batch_size=1)
             for rows in parallel(joblib.delayed(_execute_batch)(b) for b in batches):
