@@ -25,14 +25,17 @@ every backend plans the whole study exactly once, into one file, with
 the same seeds. The loky workers and the Dask cluster stay up from their
 first chunk to the end, as they would in one long sweep; loky's start (its
 workers are spawned and import pfik inside the first local chunk) is
-counted, the cluster's start is reported apart.
+counted, the cluster's start is reported apart. The cluster runs in a process
+of its own and is reached by its address; between its chunks its processes
+are stopped, since even idle they would take CPU from the other backends'
+workers (:class:`ClusterProcess`).
 
 A second, shorter comparison runs Dask with its default worker settings
 against local processes on four of the chunks (alternating, both warmed up
 first), to show what :data:`~pfik.experiments.WORKER_CONFIG` is for.
 
 Memory is the resident set of this process plus the backend's own worker
-processes, sampled every 0.25 s by a separate process over the backend's
+processes (and on Dask the scheduler's process), sampled every 0.25 s by a separate process over the backend's
 chunks; "growth" compares the peak over the backend's first third of chunks
 with its peak over the whole study, for the worker processes and for this
 process apart.
@@ -159,6 +162,77 @@ class SweepProcess:
         self._proc.join()
 
 
+def _hold_cluster(config: dict[str, Any], conn) -> None:
+    """Start a 2-worker LocalCluster, send back its address, keep it until told to stop."""
+    import dask
+
+    # Frozen for a minute, the scheduler would otherwise warn that its event
+    # loop was unresponsive (tick.limit) when it is let go again.
+    with dask.config.set({"distributed.admin.tick.limit": "1h"}), \
+            local_cluster(2, config=config) as client:
+        conn.send(client.scheduler.address)
+        conn.recv()
+
+
+class ClusterProcess:
+    """A 2-worker Dask LocalCluster in a process of its own, frozen while other backends run.
+
+    An idle cluster is not idle: its scheduler, nannies and workers wake
+    several times a second (see :meth:`idle_cores`). Left running during the
+    other backends' chunks it would take that from their workers, and the
+    2-process backend, which keeps both cores busy, would pay for it. So the
+    cluster's processes are stopped (SIGSTOP) between its own chunks and
+    continued before each, as if the cluster had been there alone; the
+    benchmark reaches it by address, as ``pfik sweep --scheduler`` does.
+    """
+
+    def __init__(self, config: dict[str, Any]) -> None:
+        self.config = config
+
+    def __enter__(self) -> ClusterProcess:
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_hold_cluster, args=(self.config, child))
+        self._proc.start()
+        self.address: str = self._conn.recv()
+        self.pid = self._proc.pid
+        return self
+
+    def processes(self) -> list[psutil.Process]:
+        """The scheduler's process (first), then its workers."""
+        root = psutil.Process(self.pid)
+        return [root, *root.children(recursive=True)]
+
+    def pids(self) -> set[int]:
+        return {p.pid for p in self.processes()}
+
+    def freeze(self) -> None:
+        for proc in self.processes():
+            proc.suspend()
+
+    def thaw(self, settle: float = 0.5) -> None:
+        """Continue the cluster, then give it ``settle`` seconds to catch up on its timers.
+
+        Just continued, the processes run the periodic work they missed (in
+        checks, 30-50 ms of CPU in the first 0.5 s against 10-30 ms idle); a
+        cluster that had been running all along would not.
+        """
+        for proc in reversed(self.processes()):
+            proc.resume()
+        time.sleep(settle)
+
+    def idle_cores(self, seconds: float = 5.0) -> float:
+        """Cores the running cluster uses while it has nothing to do."""
+        before = _cpu_seconds(self.pids())
+        time.sleep(seconds)
+        return (_cpu_seconds(self.pids()) - before) / seconds
+
+    def __exit__(self, *exc: object) -> None:
+        self.thaw(settle=0)
+        self._conn.send("stop")
+        self._proc.join()
+
+
 def _descendants() -> set[int]:
     return {p.pid for p in psutil.Process().children(recursive=True)}
 
@@ -187,15 +261,21 @@ class Backend:
     cpu: list[float] = field(default_factory=list)
     windows: list[tuple[float, float]] = field(default_factory=list)
     rows_after: list[int] = field(default_factory=list)  # rows in the file after each chunk
+    caller_cpu: list[float] = field(default_factory=list)  # this process's CPU seconds per chunk
     process: SweepProcess | None = None  # runs the chunks instead of this process
+    cluster: ClusterProcess | None = None  # the Dask cluster the chunks go to
 
     def run(self, chunk: Sweep, others: set[int]) -> None:
         if self.process is not None:
             self.pids = {self.process.pid}
         else:
             self.pids.add(os.getpid())
+        if self.cluster is not None:
+            self.cluster.thaw()
+            self.pids |= self.cluster.pids()
         before = _descendants()
         cpu0 = _cpu_seconds(self.pids)
+        mine0 = _cpu_seconds({os.getpid()})
         w0 = time.time()
         if self.process is not None:
             self.seconds.append(self.process.run(chunk, self.out, **self.options))
@@ -204,9 +284,12 @@ class Backend:
             chunk.run(self.out, resume=True, progress=True, **self.options)
             self.seconds.append(time.perf_counter() - t0)
         self.windows.append((w0, time.time()))
+        if self.cluster is not None:
+            self.cluster.freeze()
         # loky spawns its workers in its first chunk: they are this backend's from then on.
         self.pids |= _descendants() - before - others
         self.cpu.append(_cpu_seconds(self.pids) - cpu0)
+        self.caller_cpu.append(_cpu_seconds({os.getpid()}) - mine0)
         # Every chunk plans all its runs (checked at the end): no need to read the file.
         self.rows_after.append((self.rows_after[-1] if self.rows_after else 0) + len(chunk))
 
@@ -248,31 +331,32 @@ def main(quick: bool = False) -> None:
         serial = Backend("one process (joblib, n_jobs=1)", tmp / "serial.csv", {"n_jobs": 1}, 1,
                          process=alone)
         t0 = time.perf_counter()
-        before = _descendants()
-        with local_cluster(2) as client:
+        with ClusterProcess(WORKER_CONFIG) as cluster:
             startup = time.perf_counter() - t0
+            idle = cluster.idle_cores()
+            cluster.freeze()
             dask = Backend("Dask LocalCluster (2 workers x 1 thread, WORKER_CONFIG)",
-                           tmp / "dask.parquet", {"client": client}, 2,
-                           pids={os.getpid()} | (_descendants() - before))
+                           tmp / "dask.parquet", {"scheduler": cluster.address}, 2, cluster=cluster)
             backends = [serial, local, dask]
             for i, chunk in enumerate(chunks):
                 print(f"  chunk {i + 1}/{len(chunks)}: {chunk!r}", flush=True)
                 for b in backends[i % 3:] + backends[:i % 3]:
-                    b.run(chunk, (dask.pids - {os.getpid()}) | {alone.pid})
+                    b.run(chunk, cluster.pids() | {alone.pid})
         # Dask's defaults against local processes on a few chunks, both warm.
         picked = [chunks[i] for i in DEFAULTS_CHUNKS if i < len(chunks)]
-        before = _descendants()
-        with local_cluster(2, config={}) as client:
+        with ClusterProcess({}) as plain:
+            Sweep("corridor", [sweep.baseline], runs=2).run(scheduler=plain.address, progress=False)
+            idle_defaults = plain.idle_cores()
+            plain.freeze()
             defaults = Backend("Dask LocalCluster (2 workers x 1 thread, Dask's defaults)",
-                               tmp / "defaults.parquet", {"client": client}, 2,
-                               pids={os.getpid()} | (_descendants() - before))
+                               tmp / "defaults.parquet", {"scheduler": plain.address}, 2,
+                               cluster=plain)
             local_again = Backend("local processes, same chunks", tmp / "local_again.csv",
                                   {"n_jobs": 2}, 2, pids=set(local.pids))
-            Sweep("corridor", [sweep.baseline], runs=2).run(client=client, progress=False)
             for k, chunk in enumerate(picked):
                 pair = [local_again, defaults] if k % 2 == 0 else [defaults, local_again]
                 for b in pair:
-                    b.run(chunk, (defaults.pids - {os.getpid()}) | {alone.pid})
+                    b.run(chunk, plain.pids() | {alone.pid})
 
     # The samples, for a closer look at where memory went.
     (tmp / "memory.json").write_text(json.dumps({
@@ -286,15 +370,21 @@ def main(quick: bool = False) -> None:
         early = [w for w, n in zip(b.windows, b.rows_after, strict=True) if n <= third]
         peak = watch.peak_mb(b.windows, b.pids)
         # The plans run in the workers (for the serial backend, in its process);
-        # this process only hands out the runs and writes the rows.
-        workers = b.pids - {os.getpid()}
+        # this process hands out the runs and writes the rows, through the
+        # scheduler's process on Dask.
+        scheduler = {b.cluster.pid} if b.cluster is not None else set()
+        workers = b.pids - {os.getpid()} - scheduler
+
+        def growth(pids: set[int], b: Backend = b, early: list = early) -> float:
+            return watch.peak_mb(b.windows, pids) - watch.peak_mb(early, pids)
+
         table.add(backend=b.label, workers=b.workers, runs=len(df), seconds=seconds,
                   runs_per_s=len(df) / seconds, cpu_busy=sum(b.cpu) / seconds,
                   plan_seconds=float(df["wall_time"].sum()), peak_rss_mb=peak,
                   rss_first_third_mb=watch.peak_mb(early, b.pids),
-                  workers_growth_mb=watch.peak_mb(b.windows, workers) - watch.peak_mb(early, workers),
-                  caller_growth_mb=(watch.peak_mb(b.windows, {os.getpid()})
-                                    - watch.peak_mb(early, {os.getpid()})) if b.process is None else 0.0,
+                  workers_growth_mb=growth(workers),
+                  caller_growth_mb=growth({os.getpid()}) if b.process is None else 0.0,
+                  scheduler_growth_mb=growth(scheduler) if scheduler else 0.0,
                   reached=int(df["reached"].sum()), collisions=int(df["collisions"].sum()))
     for b in (local_again, defaults):
         df = load_results(b.out)
@@ -317,8 +407,10 @@ def main(quick: bool = False) -> None:
     peak = max(r["peak_rss_mb"] for r in table.rows[:3])
     growth = max(r["workers_growth_mb"] for r in table.rows[:3])
     caller_growth = max(r["caller_growth_mb"] for r in table.rows[:3])
+    scheduler_growth = max(r["scheduler_growth_mb"] for r in table.rows[:3])
     # Chunks run by this process, and the Dask-defaults cluster's warm-up.
     sweeps_here = sum(len(b.seconds) for b in (local, dask, local_again, defaults)) + 1
+    hand_out = {b.label: 1e3 * sum(b.caller_cpu) / len(sweep) for b in (local, dask)}
     collisions = sum(r["collisions"] for r in table.rows)
     table.add(backend="targets", seconds=f"2 workers {t2:.0f} s (target <= 300 s)",
               runs_per_s=f"speed-up {speedup:.2f} (target >= 1.8)",
@@ -336,28 +428,32 @@ def main(quick: bool = False) -> None:
         f"but the measured times) on the three backends: {same}.",
         f"Dask cluster start-up {startup:.1f} s, not counted; loky's start is counted in its "
         f"first chunk ({local.seconds[0]:.1f} s, against {serial.seconds[0]:.1f} s in one "
-        "process). The serial backend runs in a process of its own (spawned before the study, "
-        "pfik imported inside its first chunk), not beside the Dask scheduler.",
+        "process), and so is the Dask workers' import of pfik, in theirs. The serial backend "
+        "runs in a process of its own (spawned before the study, pfik imported inside its "
+        "first chunk); the cluster too, reached by its address, as with pfik sweep --scheduler.",
+        f"An idle cluster is not idle: running with nothing to do, it used {idle:.3f} of a core "
+        f"with WORKER_CONFIG ({idle_defaults:.3f} with Dask's defaults). So its processes are "
+        "stopped (SIGSTOP) outside its own chunks, and take nothing from the other backends.",
         f"Dask with its default worker settings (profiler every 10 ms, tick 20 ms, ...) against "
         f"local processes on chunks {', '.join(str(i + 1) for i in DEFAULTS_CHUNKS)}: "
         f"{100 * defaults_overhead:+.1f} % ({sum(defaults.seconds):.0f} s against "
         f"{sum(local_again.seconds):.0f} s); with pfik.experiments.WORKER_CONFIG "
         f"{WORKER_CONFIG}: {100 * overhead:+.1f} % over the whole study.",
-        f"Memory: peak_rss_mb is the backend's processes together (the workers and this "
-        "process, which hands out the runs and writes the rows; for the serial backend, the one "
-        "process that plans); the growth columns compare the backend's first third of chunks "
-        "with all of them. The workers, where the runs are planned, stay flat. This process grew "
-        f"by up to {caller_growth:.0f} MB over the {sweeps_here} sweeps it ran. It also holds the "
-        "LocalCluster's Dask scheduler: in a separate check (20 sweeps of 150 runs each on "
-        "loky and on a LocalCluster, from one process, under tracemalloc) the Python memory that "
-        "kept growing was all held by distributed's scheduler, the task graphs it was sent "
-        "(0.65 MB per Dask sweep of 28 tasks), none by pfik.",
+        "Handing out the runs and writing the rows cost this process "
+        + ", ".join(f"{ms:.1f} ms of CPU per run on {label.split(' (')[0]}"
+                    for label, ms in hand_out.items())
+        + ": time the two cores' workers lose to it.",
+        f"Memory: peak_rss_mb is the backend's processes together (its workers, this process, "
+        "which hands out the runs and writes the rows, and on Dask the scheduler's process; for "
+        "the serial backend, the one process that plans); the growth columns compare the "
+        "backend's first third of chunks with all of them. The workers, where the runs are "
+        f"planned, stay flat. This process grew by up to {caller_growth:.0f} MB over the "
+        f"{sweeps_here} sweeps it ran, the scheduler's process by {scheduler_growth:.0f} MB over "
+        f"its {len(dask.seconds)} (distributed keeps a record of the tasks it was sent).",
         f"The plans themselves took {plan_ratio:.3f} times as long on 2 local processes as in "
-        "one (plan_seconds): with both cores busy every stage ran slower (in CPU time too, in "
-        "separate checks), which "
-        "is the machine (caches and memory shared with the other core, the host's own sharing), "
-        "not the scheduling. The idle Dask cluster stays up during the other backends' chunks "
-        f"and uses about 0.04 of a core, so the local processes' time is if anything overstated.",
+        "one (plan_seconds, wall-clock time inside the workers): with both cores busy, what "
+        "else runs (this process handing out the runs, the memory sampler) takes turns with "
+        "the workers, and the two cores share caches, memory and the host.",
         "cpu_busy: CPU seconds used by this process and the backend's workers per wall-clock "
         "second (1 worker: at most 1, 2 workers: at most 2). On a shared machine other jobs take "
         "cores away; a 2-worker run with cpu_busy well below 2 was starved, not slowed by pfik.",

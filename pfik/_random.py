@@ -12,6 +12,8 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from pfik._validate import is_integer
+
 RNGLike = int | np.random.Generator | None
 
 
@@ -28,7 +30,7 @@ def as_generator(rng: RNGLike) -> np.random.Generator:
     """
     if isinstance(rng, np.random.Generator):
         return rng
-    if rng is None or (isinstance(rng, (int, np.integer)) and not isinstance(rng, bool)):
+    if rng is None or is_integer(rng):
         if rng is not None and rng < 0:
             raise ValueError(f"rng: expected a seed >= 0, got {rng!r}")
         return np.random.default_rng(rng)

@@ -31,6 +31,20 @@ def as_finite_array(value: ArrayLike, name: str, shape: tuple[int, ...]) -> NDAr
     return arr
 
 
+def is_integer(value: object) -> bool:
+    """Whether ``value`` is an integer: a Python or numpy integer, but not a bool.
+
+    Python counts ``True`` as the integer 1; an argument that takes a count or
+    a seed should not, so a flag passed in the wrong place is an error.
+
+    Examples
+    --------
+    >>> [is_integer(v) for v in (3, np.int64(3), True, 3.0, "3")]
+    [True, True, False, False, False]
+    """
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
 def _fmt(shape: tuple[int, ...]) -> str:
     parts = ["n" if s == -1 else str(s) for s in shape]
     return "(" + ", ".join(parts) + ("," if len(parts) == 1 else "") + ")"

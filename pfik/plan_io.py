@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from pfik._validate import is_integer
 from pfik.io import scene_from_dict, scene_to_dict
 from pfik.planner import STAGES, PlanError, PlanParameters, PlanResult, RuledOut, Stuck, Trajectory
 from pfik.scene import REASONS, SceneError
@@ -143,7 +144,7 @@ class _Reader:
         v = self.get(key)
         if v is None and optional:
             return None
-        if isinstance(v, bool) or not isinstance(v, int):
+        if not is_integer(v):
             raise PlanError(self.name(key), f"expected an integer{' or null' if optional else ''}, "
                             f"got {v!r}")
         return v

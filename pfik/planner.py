@@ -84,6 +84,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pfik._random import RNGLike, as_generator
+from pfik._validate import is_integer
 from pfik.chain import Chain, wrap_angles
 from pfik.scene import Goal, Scene
 
@@ -137,7 +138,7 @@ class PlanError(ValueError):
 
 # -- parameters -----------------------------------------------------------------
 def _integer(name: str, value: Any, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+    if not is_integer(value) or value < low:
         raise PlanError(name, f"expected an integer >= {low}, got {value!r}")
     return int(value)
 

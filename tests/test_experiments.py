@@ -46,6 +46,7 @@ from pfik.experiments import (
     seeds_for,
     summarize,
 )
+from pfik.experiments.sweep import _keys_of
 
 ROOT = Path(__file__).resolve().parent.parent
 #: A reachable example and an unreachable one (decided before planning, so cheap).
@@ -429,7 +430,8 @@ def test_local_cluster_with_dask_defaults():
 
     defaults = [dask.config.get(key) for key in WORKER_CONFIG]
     assert defaults != list(WORKER_CONFIG.values())
-    with local_cluster(1, config={}, processes=False) as client:
+    # A numpy integer is as good as an int for a size.
+    with local_cluster(np.int64(1), config={}, processes=False) as client:
         assert list(client.run(_worker_settings).values()) == [defaults]
 
 
@@ -442,9 +444,9 @@ def test_worker_environment_is_read_back_by_dask_as_worker_config():
 
 
 @pytest.mark.parametrize(("options", "message"), [
-    ({"n_workers": 0}, "n_workers: expected a positive integer, got 0"),
-    ({"n_workers": True}, "n_workers: expected a positive integer, got True"),
-    ({"n_workers": 2, "threads_per_worker": 1.5}, "threads_per_worker: expected a positive integer, got 1.5"),
+    ({"n_workers": 0}, "n_workers: expected an integer >= 1, got 0"),
+    ({"n_workers": True}, "n_workers: expected an integer >= 1, got True"),
+    ({"n_workers": 2, "threads_per_worker": 1.5}, "threads_per_worker: expected an integer >= 1, got 1.5"),
 ])
 def test_local_cluster_rejects_bad_sizes(options, message):
     with pytest.raises(SweepError, match=f"^{re.escape(message)}$"), local_cluster(**options):
@@ -634,6 +636,10 @@ def test_optional_parameters_round_trip_as_none(tmp_path):
         again = sweep.run(out, resume=True, progress=False)  # nothing left to run
         assert again["wall_time"].tolist() == first["wall_time"].tolist()
         assert [row_parameters(r)["spacing"] for _, r in again.iterrows()] == [None, None, 0.05, 0.05]
+        # Keys read column by column (resume, order) agree with the rows' own parameters.
+        assert _keys_of(again) == [
+            (r["scene"], r["run"], *row_parameters(r).values()) for _, r in again.iterrows()]
+        assert _keys_of(again) == [r.key for r in sweep.runs()]
 
 
 def test_cli_paper_design_with_a_baseline_override(tmp_path, capsys):

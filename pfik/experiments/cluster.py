@@ -48,6 +48,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
+from pfik._validate import is_integer
 from pfik.experiments.grid import SweepError
 
 __all__ = ["WORKER_CONFIG", "WORKER_ENVIRONMENT", "local_cluster", "require_distributed"]
@@ -112,12 +113,12 @@ def local_cluster(n_workers: int = 2, *, threads_per_worker: int = 1,
     Raises
     ------
     SweepError
-        ``n_workers`` or ``threads_per_worker`` is not a positive integer, or
+        ``n_workers`` or ``threads_per_worker`` is not an integer >= 1, or
         dask.distributed is not installed.
     """
     for name, value in (("n_workers", n_workers), ("threads_per_worker", threads_per_worker)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise SweepError(name, f"expected a positive integer, got {value!r}")
+        if not is_integer(value) or value < 1:
+            raise SweepError(name, f"expected an integer >= 1, got {value!r}")
     distributed = require_distributed("a local Dask cluster")
     import dask
     # TCP on loopback, as a real cluster talks (in-process workers would default to inproc://).
@@ -125,6 +126,6 @@ def local_cluster(n_workers: int = 2, *, threads_per_worker: int = 1,
                **cluster_options}
     # Workers take their settings from the configuration in force when they start.
     with dask.config.set(WORKER_CONFIG if config is None else config), distributed.LocalCluster(
-            n_workers=n_workers, threads_per_worker=threads_per_worker, **options) as cluster, \
+            n_workers=int(n_workers), threads_per_worker=int(threads_per_worker), **options) as cluster, \
             distributed.Client(cluster, set_as_default=False) as client:
         yield client

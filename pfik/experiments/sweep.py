@@ -41,9 +41,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pfik._validate import is_integer
 from pfik.experiments.cluster import require_distributed
 from pfik.experiments.grid import (
     BASELINE,
+    OPTIONAL,
     PAPER_RANGES,
     PARAMETERS,
     SweepError,
@@ -51,7 +53,7 @@ from pfik.experiments.grid import (
     one_at_a_time_settings,
     setting,
 )
-from pfik.experiments.run import row_parameters, run_one
+from pfik.experiments.run import run_one
 from pfik.experiments.store import COLUMNS, ResultWriter, _frame, _typed, load_results
 from pfik.scene import Scene
 
@@ -119,9 +121,9 @@ def seeds_for(seed: int, runs: int) -> list[int]:
     >>> len(set(seeds_for(7, 100)))
     100
     """
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+    if not is_integer(seed) or seed < 0:
         raise SweepError("seed", f"expected an integer >= 0, got {seed!r}")
-    if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 1:
+    if not is_integer(runs) or runs < 1:
         raise SweepError("runs", f"expected an integer >= 1, got {runs!r}")
     n = int(runs) + 8
     while True:
@@ -163,9 +165,22 @@ class Run:
         return (self.scene, self.run, *(self.params[p] for p in PARAMETERS))
 
 
-def _key_of_row(row: Mapping[str, Any]) -> tuple[Any, ...]:
-    params = row_parameters(row)
-    return (str(row["scene"]), int(row["run"]), *(params[p] for p in PARAMETERS))
+def _keys_of(results: pd.DataFrame) -> list[tuple[Any, ...]]:
+    """The :attr:`Run.key` of every row of a results table, column by column.
+
+    Same values as :func:`~pfik.experiments.run.row_parameters` gives row by
+    row, without building a dict per row: resuming a long sweep reads every
+    key in its file.
+    """
+    columns: list[list[Any]] = [[str(v) for v in results["scene"]], [int(v) for v in results["run"]]]
+    for name, kind in PARAMETERS.items():
+        values = results[name].tolist()
+        if name in OPTIONAL:
+            missing = results[name].isna().tolist()
+            columns.append([None if m else kind(v) for v, m in zip(values, missing, strict=True)])
+        else:
+            columns.append([kind(v) for v in values])
+    return list(zip(*columns, strict=True))
 
 
 def _load(scene: Any) -> tuple[Scene, str]:
@@ -371,12 +386,11 @@ class Sweep:
         """Keys of this sweep's runs already in ``existing``, after checking their seeds."""
         expected = {r.key: r.seed for r in self.runs()}
         done = set()
-        for row in existing.to_dict("records"):
-            key = _key_of_row(row)
+        for key, seed in zip(_keys_of(existing), existing["seed"].tolist(), strict=True):
             if key in expected:
-                if int(row["seed"]) != expected[key]:
+                if int(seed) != expected[key]:
                     raise SweepError("resume", (
-                        f"the file's run {row['run']} of {row['scene']!r} has seed {row['seed']}, "
+                        f"the file's run {key[1]} of {key[0]!r} has seed {seed}, "
                         f"this sweep gives it {expected[key]}: was the file written with another seed?"))
                 done.add(key)
         return done
@@ -384,8 +398,7 @@ class Sweep:
     def order(self, results: pd.DataFrame) -> pd.DataFrame:
         """``results`` sorted in the order of :meth:`runs` (rows of other sweeps last)."""
         position = {r.key: i for i, r in enumerate(self.runs())}
-        ranks = [position.get(_key_of_row(row), len(position) + j)
-                 for j, row in enumerate(results.to_dict("records"))]
+        ranks = [position.get(key, len(position) + j) for j, key in enumerate(_keys_of(results))]
         return results.iloc[np.argsort(ranks, kind="stable")].reset_index(drop=True)
 
     def run(
@@ -440,7 +453,7 @@ class Sweep:
             Bad ``out``, ``n_jobs`` or ``scheduler``, an existing file without
             ``resume``/``overwrite``, or a file written with another seed.
         """
-        if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
+        if not is_integer(n_jobs) or n_jobs == 0:
             raise SweepError("n_jobs", f"expected an integer other than 0 (-1: every core), got {n_jobs!r}")
         if scheduler is not None and client is not None:
             raise SweepError("scheduler", "give a scheduler address or a client, not both")

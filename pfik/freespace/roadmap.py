@@ -27,6 +27,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
+from pfik._validate import is_integer
 from pfik.freespace._common import FreeSpaceError, as_point
 from pfik.freespace.trapezoidal_map import TrapezoidalMap
 
@@ -246,7 +247,7 @@ class Roadmap:
         runs: milliseconds for the bundled scenes, a second or so for ``k = 5``
         across a 1,000-obstacle map.
         """
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+        if not is_integer(k) or k < 1:
             raise FreeSpaceError("k", f"expected an integer >= 1, got {k!r}")
         s, ts = check_free_point(self.tmap, start, "start")
         g, tg = check_free_point(self.tmap, goal, "goal")

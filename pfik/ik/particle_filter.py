@@ -149,7 +149,7 @@ from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Point, Polygon
 
 from pfik._random import RNGLike, as_generator
-from pfik._validate import as_finite_array
+from pfik._validate import as_finite_array, is_integer
 from pfik.chain import Chain, wrap_angles
 from pfik.ik._feasibility import Checker, make_checker, polygons_of
 from pfik.ik.resampling import SCHEMES, Resampler, effective_sample_size
@@ -330,9 +330,7 @@ class ParticleFilterIK:
     ) -> None:
         if not isinstance(chain, Chain):
             raise ValueError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
-        if isinstance(n_particles, bool) or not isinstance(n_particles, (int, np.integer)) or (
-            n_particles < 1
-        ):
+        if not is_integer(n_particles) or n_particles < 1:
             raise ValueError(f"n_particles: expected an integer >= 1, got {n_particles!r}")
         sigma = float(sigma)
         if not (np.isfinite(sigma) and sigma > 0):
@@ -357,10 +355,7 @@ class ParticleFilterIK:
         damping = (float(damp[0]), float(damp[1]))
         if fold is not None and not (np.isfinite(fold) and fold >= 0):
             raise ValueError(f"fold: expected a fraction of the reach >= 0, or None, got {fold!r}")
-        if patience is not None and (
-            isinstance(patience, bool) or not isinstance(patience, (int, np.integer))
-            or patience < 1
-        ):
+        if patience is not None and (not is_integer(patience) or patience < 1):
             raise ValueError(f"patience: expected an integer >= 1 or None, got {patience!r}")
 
         self.chain = chain
@@ -1145,9 +1140,7 @@ class ParticleFilterIK:
         tolerance = float(tolerance)
         if not (math.isfinite(tolerance) and tolerance > 0):
             raise ValueError(f"tolerance: expected a distance > 0 in scene units, got {tolerance!r}")
-        if isinstance(max_iterations, bool) or not isinstance(
-            max_iterations, (int, np.integer)
-        ) or max_iterations < 0:
+        if not is_integer(max_iterations) or max_iterations < 0:
             raise ValueError(f"max_iterations: expected an integer >= 0, got {max_iterations!r}")
         theta0 = (
             np.zeros(self.chain.n_links)

@@ -65,6 +65,7 @@ from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.widgets import Button, CheckButtons, RadioButtons, Slider, TextBox
 from numpy.typing import ArrayLike, NDArray
 
+from pfik._validate import is_integer
 from pfik.chain import Chain
 from pfik.scene import Goal, Scene, SceneError
 from pfik.viz.scene import COLORS, draw_arm, draw_scene
@@ -246,7 +247,7 @@ class Explorer:
                        tolerance=tolerance, spacing=spacing)
         if rng is None:
             rng = int(np.random.default_rng().integers(0, 10_000))
-        if isinstance(rng, bool) or not isinstance(rng, (int, np.integer)) or rng < 0:
+        if not is_integer(rng) or rng < 0:
             raise PlanError("rng", f"expected a seed: an integer >= 0 or None, got {rng!r}")
         shown = _DEFAULT_LAYERS if layers is None else tuple(layers)
         unknown = [name for name in shown if name not in LAYERS]

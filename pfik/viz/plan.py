@@ -33,6 +33,7 @@ from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from pfik._validate import is_integer
 from pfik.planner import FreeSpace, PlanResult, Trajectory
 from pfik.viz.freespace import draw_path, draw_roadmap, draw_targets, draw_trapezoids
 from pfik.viz.scene import COLORS, draw_arm, draw_scene
@@ -437,9 +438,9 @@ def animate_plan(
         :func:`plan_html`.
     """
     result = _check_result(result)
-    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+    if not is_integer(frames) or frames < 1:
         raise ValueError(f"frames: expected an integer >= 1, got {frames!r}")
-    if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1:
+    if not is_integer(fps) or fps < 1:
         raise ValueError(f"fps: expected an integer >= 1 (frames per second), got {fps!r}")
     chain = result.scene.chain
     qs = motion_frames(result.configurations, frames)
