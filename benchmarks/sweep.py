@@ -482,7 +482,11 @@ def main(quick: bool = False) -> None:
     fig = figure3(local_rows, baseline=sweep.baseline)
     RESULTS.mkdir(parents=True, exist_ok=True)
     fig.savefig(RESULTS / "sweep_figure3.png", dpi=110)
-    table.notes.append("Figure: results/sweep_figure3.png (from the 2-process run).")
+    # The figure's rows, for notebook 09 to read its findings from (every column
+    # but the times is the same on every backend and in every run of the study).
+    local_rows.to_parquet(RESULTS / "sweep_rows.parquet", index=False)
+    table.notes.append("Figure: results/sweep_figure3.png, drawn from the 2-process run's rows "
+                       "(results/sweep_rows.parquet).")
     table.write()
 
 
