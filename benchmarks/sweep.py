@@ -35,10 +35,10 @@ against local processes on four of the chunks (alternating, both warmed up
 first), to show what :data:`~pfik.experiments.WORKER_CONFIG` is for.
 
 Memory is the resident set of this process plus the backend's own worker
-processes (and on Dask the scheduler's process), sampled every 0.25 s by a separate process over the backend's
-chunks; "growth" compares the peak over the backend's first third of chunks
-with its peak over the whole study, for the worker processes and for this
-process apart.
+processes (and on Dask the scheduler's process), sampled every 0.25 s by a
+separate process over the backend's chunks; "growth" compares the peak over
+the backend's first third of chunks with its peak over the whole study, for
+the worker processes, this process and the scheduler's process apart.
 
 ``--quick`` runs 3 runs per setting instead of 30.
 """
