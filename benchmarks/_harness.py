@@ -2,7 +2,9 @@
 
 Every script in ``benchmarks/`` runs pfik and its peers in the same process run
 and writes ``benchmarks/results/<name>.md`` (a Markdown table headed by the
-machine it ran on) and ``<name>.csv``. ``run.py`` runs them all.
+machine it ran on) and ``<name>.csv``. ``run.py`` runs them all. A ``--quick``
+run is a smoke test with fewer repetitions: it writes to ``results/quick/``
+(not committed), so it leaves the committed results alone.
 """
 
 from __future__ import annotations
@@ -21,6 +23,14 @@ from pathlib import Path
 from typing import Any
 
 RESULTS = Path(__file__).resolve().parent / "results"
+QUICK_RESULTS = RESULTS / "quick"
+
+
+def results_dir(quick: bool = False) -> Path:
+    """Where a run writes its tables and figures (made if missing)."""
+    path = QUICK_RESULTS if quick else RESULTS
+    path.mkdir(parents=True, exist_ok=True)
+    return path
 
 
 def machine() -> dict[str, str]:
@@ -93,13 +103,14 @@ class Table:
     title: str
     rows: list[dict[str, Any]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    quick: bool = False  # a smoke run: written to results/quick/
 
     def add(self, **row: Any) -> None:
         self.rows.append(row)
         print("  " + ", ".join(f"{k}={_fmt(v)}" for k, v in row.items()), flush=True)
 
     def write(self) -> Path:
-        RESULTS.mkdir(parents=True, exist_ok=True)
+        out = results_dir(self.quick)
         keys: list[str] = []
         for row in self.rows:
             keys += [k for k in row if k not in keys]
@@ -109,9 +120,9 @@ class Table:
         md += ["| " + " | ".join(_fmt(r.get(k, "")) for k in keys) + " |" for r in self.rows]
         if self.notes:
             md += ["", *[f"- {n}" for n in self.notes]]
-        path = RESULTS / f"{self.name}.md"
+        path = out / f"{self.name}.md"
         path.write_text("\n".join(md) + "\n")
-        with open(RESULTS / f"{self.name}.csv", "w", newline="") as fh:
+        with open(out / f"{self.name}.csv", "w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=keys)
             writer.writeheader()
             writer.writerows(self.rows)

@@ -113,7 +113,8 @@ class ShapelyPeer:
 
 
 def main(quick: bool = False) -> None:
-    table = Table("collision", "Collision checking: pfik (batched fcl) vs per-configuration fcl and shapely")
+    table = Table("collision", "Collision checking: pfik (batched fcl) vs per-configuration fcl and shapely",
+                  quick=quick)
     repeat = 5 if quick else 30
     sizes = (25, 100) if quick else (25, 100, 1000)
     scenes = {edges: obstacle_set(kinds, seed=edges) for edges, kinds in EDGES.items()}

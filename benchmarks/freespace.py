@@ -134,7 +134,8 @@ def main(quick: bool = False) -> None:
     sizes = (100, 1000) if quick else (100, 1000, 10_000)
     builds = 3 if quick else 9
     load_before = os.getloadavg()[0]
-    table = Table("freespace", "Free space: trapezoidal map build and point location (pfik vs matplotlib)")
+    table = Table("freespace", "Free space: trapezoidal map build and point location (pfik vs matplotlib)",
+                  quick=quick)
     rng = np.random.default_rng(1)
     scenes = {n: random_polygons(n) for n in sizes}
     # small builds are cheap: more of them per round for a steadier median

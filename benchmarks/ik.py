@@ -440,7 +440,7 @@ def main(quick: bool = False) -> None:
     n = 100 if quick else 1000
     n_slow = 30 if quick else 200
     warnings.filterwarnings("ignore", category=RuntimeWarning)
-    free_table = Table("ik", "Inverse kinematics: random reachable targets from the zero pose")
+    free_table = Table("ik", "Inverse kinematics: random reachable targets from the zero pose", quick=quick)
     for name, lengths in CHAINS.items():
         free_space(free_table, name, Chain(lengths), n, n_slow)
     for name, lengths in CHAINS.items():

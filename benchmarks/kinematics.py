@@ -15,7 +15,7 @@ from pfik.quaternion import forward_kinematics
 
 
 def main(quick: bool = False) -> None:
-    table = Table("kinematics", "Forward kinematics (median seconds per batch)")
+    table = Table("kinematics", "Forward kinematics (median seconds per batch)", quick=quick)
     repeat = 5 if quick else 50
     rng = np.random.default_rng(0)
     for lengths in ([1.0, 0.8, 0.6], [0.3] * 10):

@@ -223,7 +223,8 @@ def ompl_plan(scene: Scene, goal_q: np.ndarray, checker: CollisionChecker,
 def main(quick: bool = False) -> None:
     seeds = range(3 if quick else 10)
     have_ompl = _ompl() is not None
-    table = Table("plan", "Planner: pfik.plan against OMPL RRTConnect, and the exact shortest path")
+    table = Table("plan", "Planner: pfik.plan against OMPL RRTConnect, and the exact shortest path",
+                  quick=quick)
     pfik.plan(pfik.load_scene("gap"), rng=0)  # import and warm-up outside the timings
     all_ratio, followable_ratio, pfik_medians, ompl_medians, peaks = [], [], [], [], []
     pfik_bad_total = ompl_bad_total = ompl_default_bad_total = 0

@@ -2,7 +2,8 @@
 
 Each ``benchmarks/<name>.py`` defines ``main(quick: bool = False)``, which runs
 pfik and its peers in one process and writes ``results/<name>.md`` and ``.csv``.
-``python benchmarks/run.py [--quick] [name ...]``.
+``python benchmarks/run.py [--quick] [name ...]``; ``--quick`` writes to
+``results/quick/`` instead of the committed results.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from _harness import RESULTS, Table, machine  # noqa: E402
+from _harness import Table, machine, results_dir  # noqa: E402
 
 
 def main() -> int:
@@ -27,9 +28,9 @@ def main() -> int:
     args = parser.parse_args()
     available = sorted(p.stem for p in HERE.glob("*.py") if not p.stem.startswith("_") and p.stem != "run")
     names = args.names or available
-    summary = Table("summary", "pfik benchmark runs (the latest run of each benchmark)")
+    summary = Table("summary", "pfik benchmark runs (the latest run of each benchmark)", quick=args.quick)
     # A run of some benchmarks keeps the other benchmarks' rows of earlier runs.
-    previous = RESULTS / "summary.csv"
+    previous = results_dir(args.quick) / "summary.csv"
     if previous.exists():
         with open(previous, newline="") as fh:
             summary.rows = [r for r in csv.DictReader(fh) if r.get("benchmark") not in names]

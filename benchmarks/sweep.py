@@ -40,7 +40,7 @@ separate process over the backend's chunks; "growth" compares the peak over
 the backend's first third of chunks with its peak over the whole study, for
 the worker processes, this process and the scheduler's process apart.
 
-``--quick`` runs 3 runs per setting instead of 30.
+``--quick`` runs 3 runs per setting instead of 30, and writes to ``results/quick/``.
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ from pathlib import Path
 from typing import Any
 
 import psutil
-from _harness import RESULTS, Table
+from _harness import Table, results_dir
 
 from pfik.experiments import COLUMNS, TIME_COLUMNS, WORKER_CONFIG, Sweep, load_results, local_cluster
 
@@ -322,7 +322,7 @@ def main(quick: bool = False) -> None:
     sweep = Sweep.figure3(runs=runs)
     chunks = chunks_of(sweep)
     assert sorted(r.key for c in chunks for r in c.runs()) == sorted(r.key for r in sweep.runs())
-    table = Table("sweep", f"Figure-3 study: {len(sweep)} plans ({sweep!r})")
+    table = Table("sweep", f"Figure-3 study: {len(sweep)} plans ({sweep!r})", quick=quick)
     tmp = Path(tempfile.mkdtemp(prefix="pfik-sweep-bench-"))
     print(f"  {sweep!r} in {len(chunks)} chunks", flush=True)
 
@@ -480,13 +480,14 @@ def main(quick: bool = False) -> None:
     from pfik.viz.experiments import figure3
 
     fig = figure3(local_rows, baseline=sweep.baseline)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    fig.savefig(RESULTS / "sweep_figure3.png", dpi=110)
+    out = results_dir(quick)
+    fig.savefig(out / "sweep_figure3.png", dpi=110)
     # The figure's rows, for notebook 09 to read its findings from (every column
     # but the times is the same on every backend and in every run of the study).
-    local_rows.to_parquet(RESULTS / "sweep_rows.parquet", index=False)
-    table.notes.append("Figure: results/sweep_figure3.png, drawn from the 2-process run's rows "
-                       "(results/sweep_rows.parquet).")
+    local_rows.to_parquet(out / "sweep_rows.parquet", index=False)
+    where = "results/quick" if quick else "results"
+    table.notes.append(f"Figure: {where}/sweep_figure3.png, drawn from the 2-process run's rows "
+                       f"({where}/sweep_rows.parquet).")
     table.write()
 
 

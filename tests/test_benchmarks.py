@@ -29,3 +29,19 @@ def test_benchmark_imports_and_has_main(name, monkeypatch):
     monkeypatch.delitem(sys.modules, name, raising=False)
     module = importlib.import_module(name)
     assert callable(module.main)
+
+
+def test_a_quick_run_leaves_the_committed_results_alone(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    import _harness
+
+    monkeypatch.setattr(_harness, "RESULTS", tmp_path / "results")
+    monkeypatch.setattr(_harness, "QUICK_RESULTS", tmp_path / "results" / "quick")
+    table = _harness.Table("demo", "A smoke run", quick=True)
+    table.add(case="a", seconds=1.0)
+    path = table.write()
+    assert path == tmp_path / "results" / "quick" / "demo.md"
+    assert sorted(p.name for p in (tmp_path / "results").iterdir()) == ["quick"]
+    assert (tmp_path / "results" / "quick" / "demo.csv").read_text().splitlines() == ["case,seconds", "a,1.0"]
+    full = _harness.Table("demo", "A full run")
+    assert full.write() == tmp_path / "results" / "demo.md"
