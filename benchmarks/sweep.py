@@ -65,6 +65,15 @@ GROUPS = 4  # chunks per scene
 DEFAULTS_CHUNKS = (0, 3, 6, 9)  # the chunks of the Dask-defaults comparison
 
 
+def _spawn(target: Any, *args: Any, daemon: bool = True) -> tuple[Any, Any]:
+    """Start ``target(*args, conn)`` in a spawned process; return this end of the pipe and the process."""
+    ctx = multiprocessing.get_context("spawn")
+    conn, child = ctx.Pipe()
+    proc = ctx.Process(target=target, args=(*args, child), daemon=daemon)
+    proc.start()
+    return conn, proc
+
+
 def _watch(parent: int, every: float, conn) -> None:
     """Sample the resident memory of ``parent`` and each descendant until told to stop."""
     me = os.getpid()
@@ -106,10 +115,7 @@ class MemoryWatch:
         self.samples: list[tuple[float, dict[int, int]]] = []  # (time.time(), {pid: bytes})
 
     def __enter__(self) -> MemoryWatch:
-        ctx = multiprocessing.get_context("spawn")
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_watch, args=(os.getpid(), self.every, child), daemon=True)
-        self._proc.start()
+        self._conn, self._proc = _spawn(_watch, os.getpid(), self.every)
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -122,6 +128,11 @@ class MemoryWatch:
         vals = [sum(rss for pid, rss in s.items() if pid in pids)
                 for t, s in self.samples if any(a <= t <= b for a, b in windows)]
         return max(vals) / 2**20 if vals else float("nan")
+
+    def growth_mb(self, early: list[tuple[float, float]], windows: list[tuple[float, float]],
+                  pids: set[int]) -> float:
+        """How much higher the peak of ``pids`` over ``windows`` is than over ``early``."""
+        return self.peak_mb(windows, pids) - self.peak_mb(early, pids)
 
 
 def _serve(conn) -> None:
@@ -146,10 +157,7 @@ class SweepProcess:
     """
 
     def __enter__(self) -> SweepProcess:
-        ctx = multiprocessing.get_context("spawn")
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_serve, args=(child,), daemon=True)
-        self._proc.start()
+        self._conn, self._proc = _spawn(_serve)
         self.pid = self._proc.pid
         return self
 
@@ -190,10 +198,8 @@ class ClusterProcess:
         self.config = config
 
     def __enter__(self) -> ClusterProcess:
-        ctx = multiprocessing.get_context("spawn")
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_hold_cluster, args=(self.config, child))
-        self._proc.start()
+        # Not a daemon: a daemonic process may not start the cluster's worker processes.
+        self._conn, self._proc = _spawn(_hold_cluster, self.config, daemon=False)
         self.address: str = self._conn.recv()
         self.pid = self._proc.pid
         return self
@@ -374,17 +380,14 @@ def main(quick: bool = False) -> None:
         # scheduler's process on Dask.
         scheduler = {b.cluster.pid} if b.cluster is not None else set()
         workers = b.pids - {os.getpid()} - scheduler
-
-        def growth(pids: set[int], b: Backend = b, early: list = early) -> float:
-            return watch.peak_mb(b.windows, pids) - watch.peak_mb(early, pids)
-
         table.add(backend=b.label, workers=b.workers, runs=len(df), seconds=seconds,
                   runs_per_s=len(df) / seconds, cpu_busy=sum(b.cpu) / seconds,
                   plan_seconds=float(df["wall_time"].sum()), peak_rss_mb=peak,
                   rss_first_third_mb=watch.peak_mb(early, b.pids),
-                  workers_growth_mb=growth(workers),
-                  caller_growth_mb=growth({os.getpid()}) if b.process is None else 0.0,
-                  scheduler_growth_mb=growth(scheduler) if scheduler else 0.0,
+                  workers_growth_mb=watch.growth_mb(early, b.windows, workers),
+                  caller_growth_mb=(watch.growth_mb(early, b.windows, {os.getpid()})
+                                    if b.process is None else 0.0),
+                  scheduler_growth_mb=watch.growth_mb(early, b.windows, scheduler) if scheduler else 0.0,
                   reached=int(df["reached"].sum()), collisions=int(df["collisions"].sum()))
     for b in (local_again, defaults):
         df = load_results(b.out)
