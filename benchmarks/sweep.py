@@ -399,6 +399,10 @@ def main(quick: bool = False) -> None:
     t1, t2, td = (sum(b.seconds) for b in backends)
     speedup, overhead = t1 / t2, td / t2 - 1
     plan_ratio = frames[local.label]["wall_time"].sum() / frames[serial.label]["wall_time"].sum()
+    # CPU time does not count the moments a worker waits for a core, so this ratio is
+    # how much slower the same work ran with both cores busy, whatever took turns with it.
+    cpu_ratio = (sum(local.cpu) - sum(local.caller_cpu)) / sum(serial.cpu)
+    ceiling = local.workers / cpu_ratio
     per_chunk_speedup = [a / b for a, b in zip(serial.seconds, local.seconds, strict=True)]
     per_chunk_overhead = [100 * (d / b - 1) for d, b in zip(dask.seconds, local.seconds, strict=True)]
     defaults_overhead = sum(defaults.seconds) / sum(local_again.seconds) - 1
@@ -416,7 +420,7 @@ def main(quick: bool = False) -> None:
     hand_out = {b.label: 1e3 * sum(b.caller_cpu) / len(sweep) for b in (local, dask)}
     collisions = sum(r["collisions"] for r in table.rows)
     table.add(backend="targets", seconds=f"2 workers {t2:.0f} s (target <= 300 s)",
-              runs_per_s=f"speed-up {speedup:.2f} (target >= 1.8)",
+              runs_per_s=f"speed-up {speedup:.2f} (target >= 1.8; {ceiling:.2f} at best here)",
               plan_seconds=f"Dask overhead {100 * overhead:+.1f} % (target <= +10 %)",
               peak_rss_mb=f"{peak:.0f} MB (target <= 1024)",
               workers_growth_mb=f"{growth:.0f} MB (target ~0: flat in the runs)",
@@ -457,6 +461,13 @@ def main(quick: bool = False) -> None:
         "one (plan_seconds, wall-clock time inside the workers): with both cores busy, what "
         "else runs (this process handing out the runs, the memory sampler) takes turns with "
         "the workers, and the two cores share caches, memory and the host.",
+        f"What caps the speed-up: the 2 local workers used {cpu_ratio:.3f} times the CPU "
+        "seconds that the one process used for the same runs (each worker also imports pfik "
+        "once). CPU time leaves out the moments a worker waits for a core, so this is the "
+        "work itself running slower with both cores busy. With that slowdown and nothing "
+        f"else, 2 workers would reach a speed-up of {ceiling:.2f}; the measured {speedup:.2f} "
+        f"is {100 * speedup / ceiling:.0f} % of it. The rest is this process handing out "
+        "the runs, the workers' start, and a worker idle at the end of a chunk.",
         "cpu_busy: CPU seconds used by this process and the backend's workers per wall-clock "
         "second (1 worker: at most 1, 2 workers: at most 2). On a shared machine other jobs take "
         "cores away; a 2-worker run with cpu_busy well below 2 was starved, not slowed by pfik.",
