@@ -34,6 +34,13 @@ A second, shorter comparison runs Dask with its default worker settings
 against local processes on four of the chunks (alternating, both warmed up
 first), to show what :data:`~pfik.experiments.WORKER_CONFIG` is for.
 
+**What the machine allows.** Two busy cores here run slower than one: the
+same work takes more CPU time (caches, memory and the host are shared). The
+report gives that slowdown twice: for the study's own runs (the 2 local
+workers' CPU seconds against the one process's) and, before and after the
+study, for a numpy loop with no pfik in it (:func:`machine_slowdown`). Either
+caps the speed-up of 2 workers at about 2 divided by it.
+
 Memory is the resident set of this process plus the backend's own worker
 processes (and on Dask the scheduler's process), sampled every 0.25 s by a
 separate process over the backend's chunks; "growth" compares the peak over
@@ -239,6 +246,47 @@ class ClusterProcess:
         self._proc.join()
 
 
+def _numpy_loop(conn) -> None:
+    """Time a small-array numpy loop (no pfik in it) on request: CPU seconds per call."""
+    import numpy as np
+
+    a = np.random.default_rng(0).random((30, 4))
+
+    def loop() -> None:
+        for _ in range(60_000):
+            np.hypot(*(np.sin(np.cumsum(a, axis=1)) @ np.ones((4, 2))).T).sum()
+
+    loop()  # warm
+    while conn.recv() is not None:
+        c0 = time.process_time()
+        loop()
+        conn.send(time.process_time() - c0)
+
+
+def machine_slowdown(reps: int = 4) -> float:
+    """How much slower a pfik-free numpy loop runs in two processes at once than alone.
+
+    The ratio of the median CPU seconds of one loop run side by side with
+    another to that of one run alone (in turn on either process). CPU time
+    leaves out the moments a process waits for a core, so this is the
+    machine's own slowdown with both cores busy: it caps any workload's
+    speed-up on 2 processes at about ``2 / ratio``.
+    """
+    procs = [_spawn(_numpy_loop) for _ in range(2)]
+    alone, paired = [], []
+    for k in range(reps):
+        conn = procs[k % 2][0]
+        conn.send(1)
+        alone.append(conn.recv())
+        for c, _ in procs:
+            c.send(1)
+        paired += [c.recv() for c, _ in procs]
+    for c, p in procs:
+        c.send(None)
+        p.join()
+    return statistics.median(paired) / statistics.median(alone)
+
+
 def _descendants() -> set[int]:
     return {p.pid for p in psutil.Process().children(recursive=True)}
 
@@ -332,6 +380,7 @@ def main(quick: bool = False) -> None:
     tmp = Path(tempfile.mkdtemp(prefix="pfik-sweep-bench-"))
     print(f"  {sweep!r} in {len(chunks)} chunks", flush=True)
 
+    slowdown_before = machine_slowdown()
     local = Backend("local processes (joblib loky, n_jobs=2)", tmp / "local.csv", {"n_jobs": 2}, 2)
     with MemoryWatch() as watch, SweepProcess() as alone:
         serial = Backend("one process (joblib, n_jobs=1)", tmp / "serial.csv", {"n_jobs": 1}, 1,
@@ -364,6 +413,7 @@ def main(quick: bool = False) -> None:
                 for b in pair:
                     b.run(chunk, plain.pids() | {alone.pid})
 
+    slowdown_after = machine_slowdown()
     # The samples, for a closer look at where memory went.
     (tmp / "memory.json").write_text(json.dumps({
         "samples": watch.samples,
@@ -468,6 +518,11 @@ def main(quick: bool = False) -> None:
         f"else, 2 workers would reach a speed-up of {ceiling:.2f}; the measured {speedup:.2f} "
         f"is {100 * speedup / ceiling:.0f} % of it. The rest is this process handing out "
         "the runs, the workers' start, and a worker idle at the end of a chunk.",
+        "The machine itself, with no pfik: a loop of small-array numpy operations used "
+        f"{slowdown_before:.3f} times the CPU seconds in two processes at once as alone before "
+        f"the study, {slowdown_after:.3f} after it (machine_slowdown), a ceiling of "
+        f"{2 / slowdown_before:.2f} and {2 / slowdown_after:.2f} for such a workload on 2 "
+        "processes.",
         "cpu_busy: CPU seconds used by this process and the backend's workers per wall-clock "
         "second (1 worker: at most 1, 2 workers: at most 2). On a shared machine other jobs take "
         "cores away; a 2-worker run with cpu_busy well below 2 was starved, not slowed by pfik.",

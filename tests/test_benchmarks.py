@@ -45,3 +45,20 @@ def test_a_quick_run_leaves_the_committed_results_alone(tmp_path, monkeypatch):
     assert (tmp_path / "results" / "quick" / "demo.csv").read_text().splitlines() == ["case,seconds", "a,1.0"]
     full = _harness.Table("demo", "A full run")
     assert full.write() == tmp_path / "results" / "demo.md"
+
+
+def test_the_machine_check_runs_its_two_processes_and_ends_them(monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    import psutil
+    import sweep
+
+    def children() -> set[int]:
+        # multiprocessing's resource tracker, started with the first spawned process, stays.
+        return {p.pid for p in psutil.Process().children(recursive=True)
+                if "resource_tracker" not in " ".join(p.cmdline())}
+
+    before = children()
+    ratio = sweep.machine_slowdown(reps=1)
+    # A ratio of two CPU times of the same loop: positive and finite whatever the machine does.
+    assert 0.2 < ratio < 5.0
+    assert children() <= before
