@@ -988,7 +988,7 @@ def plan(
     from pfik.freespace import Roadmap, TrapezoidalMap
     from pfik.ik import ParticleFilterIK
 
-    seed = int(rng) if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) else None
+    seed = int(rng) if is_integer(rng) else None
     gen = as_generator(rng)
     timings = dict.fromkeys(STAGES, 0.0)
     t_start = time.perf_counter()
