@@ -188,3 +188,19 @@ def test_effective_sample_size_known_values():
     assert effective_sample_size([1, 0, 0]) == pytest.approx(1.0)
     assert effective_sample_size([0.5, 0.5, 0.0, 0.0]) == pytest.approx(2.0)
     assert effective_sample_size([0, 0]) == 0.0
+
+
+def test_schemes_are_named_without_importing_filterpy() -> None:
+    """The CLI's parser lists the schemes; filterpy (and scipy.stats) load on the first resample."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from pfik.cli import build_parser; build_parser();"
+        "from pfik.ik.resampling import SCHEMES, check_scheme;"
+        "assert sorted(SCHEMES) == ['multinomial', 'residual', 'stratified', 'systematic'];"
+        "check_scheme('residual'); print('filterpy' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+    assert "systematic" in SCHEMES and len(SCHEMES) == 4

@@ -46,35 +46,68 @@ filtering", ISPA 2005.
 
 from __future__ import annotations
 
+import importlib
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, MutableMapping
 
 import numpy as np
-from filterpy.monte_carlo import (
-    multinomial_resample,
-    residual_resample,
-    stratified_resample,
-    systematic_resample,
-)
 from numpy.typing import ArrayLike, NDArray
 
 from pfik._random import RNGLike, as_generator, global_state_from
 
 __all__ = [
     "SCHEMES",
+    "SCHEME_NAMES",
     "check_scheme",
     "effective_sample_size",
     "resample",
     "safe_weights",
 ]
 
-#: filterpy's resampling functions by name.
-SCHEMES: dict[str, Callable[[NDArray[np.float64]], NDArray[np.integer]]] = {
-    "systematic": systematic_resample,
-    "stratified": stratified_resample,
-    "residual": residual_resample,
-    "multinomial": multinomial_resample,
-}
+Scheme = Callable[[NDArray[np.float64]], NDArray[np.integer]]
+
+#: The names of filterpy's schemes, in :data:`SCHEMES`'s order.
+SCHEME_NAMES = ("systematic", "stratified", "residual", "multinomial")
+
+
+class _Schemes(MutableMapping[str, Scheme]):
+    """filterpy's resampling functions by name, imported on first use.
+
+    ``import filterpy`` loads its Kalman filters and, through them, scipy.stats
+    (about a second on a cold start); the names are known without it, so a
+    command-line ``--help`` or ``pfik scene list`` never pays for it.
+    """
+
+    def __init__(self) -> None:
+        self._functions: dict[str, Scheme] | None = None
+
+    def _loaded(self) -> dict[str, Scheme]:
+        if self._functions is None:
+            monte_carlo = importlib.import_module("filterpy.monte_carlo")
+            self._functions = {n: getattr(monte_carlo, f"{n}_resample") for n in SCHEME_NAMES}
+        return self._functions
+
+    def __getitem__(self, name: str) -> Scheme:
+        return self._loaded()[name]
+
+    def __setitem__(self, name: str, function: Scheme) -> None:
+        self._loaded()[name] = function
+
+    def __delitem__(self, name: str) -> None:
+        del self._loaded()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._functions if self._functions is not None else SCHEME_NAMES)
+
+    def __len__(self) -> int:
+        return len(self._functions) if self._functions is not None else len(SCHEME_NAMES)
+
+    def __contains__(self, name: object) -> bool:
+        return name in (self._functions if self._functions is not None else SCHEME_NAMES)
+
+
+#: filterpy's resampling functions by name (filterpy is imported on first lookup).
+SCHEMES: MutableMapping[str, Scheme] = _Schemes()
 
 # Margin by which the cumulative sum is made to exceed 1 (see safe_weights).
 _MARGIN = 1e-12
