@@ -5,12 +5,14 @@
 * :func:`readable` -- raise every text of a figure to at least 10 pt,
   including labels a drawing function wrote smaller;
 * :func:`legend_handles` -- the legend entries of the scene's parts, in the
-  colours of :data:`pfik.viz.scene.COLORS`, so every figure names the base,
-  the joints, the goal, the obstacles and the particles the same way;
+  colours of :data:`pfik.viz.scene.COLORS` (and, for the particle filter, of
+  :func:`pfik.viz.particles.draw_cloud`: end-effectors coloured by weight,
+  infeasible ones in red), so every figure names the base, the joints, the
+  goal, the obstacles and the particles the same way;
 * :func:`sliders` -- ipywidgets sliders for a drawing function in Jupyter,
-  and the figure of the default values where there is no live front end (the
-  executed copies the docs render; ``docs/execute_notebooks.py`` sets
-  ``PFIK_STATIC_WIDGETS=1``).
+  and the figures of a few chosen settings (or of the defaults) where there
+  is no live front end (the executed copies the docs render;
+  ``docs/execute_notebooks.py`` sets ``PFIK_STATIC_WIDGETS=1``).
 """
 
 from __future__ import annotations
@@ -24,11 +26,15 @@ import matplotlib as mpl
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from pfik.viz.particles import INFEASIBLE
 from pfik.viz.scene import COLORS
 
 __all__ = ["legend_handles", "projector_style", "readable", "show", "sliders"]
 
 MIN_POINTS = 10.0
+
+# draw_cloud's colours: viridis by weight, from 0.15 (weight 0) to 0.9 (the heaviest).
+_HEAVY = mpl.colormaps["viridis"](0.9)
 
 _LEGEND = {
     "base": lambda: Line2D([], [], ls="", marker="s", ms=8, color=COLORS["base"], label="base $x_0$"),
@@ -37,8 +43,15 @@ _LEGEND = {
     "goal": lambda: Line2D([], [], ls="", marker="*", ms=13, color=COLORS["goal"], label="goal $G$"),
     "obstacles": lambda: Patch(facecolor=COLORS["obstacle"], edgecolor=COLORS["obstacle_edge"],
                                label="obstacles $S$"),
-    "particles": lambda: Line2D([], [], ls="", marker="o", ms=5, color="tab:purple", alpha=0.6,
-                                label="particles (end-effectors)"),
+    "start": lambda: Line2D([], [], lw=3, color="0.6", label="start pose $R_0$"),
+    "target": lambda: Line2D([], [], ls="", marker="*", ms=13, color=COLORS["goal"], mec="black",
+                             mew=0.5, label="target"),
+    "particles": lambda: Line2D([], [], ls="", marker="o", ms=6, color=_HEAVY,
+                                label="particles (end-effectors),\ncoloured by weight"),
+    "unweighed": lambda: Line2D([], [], ls="", marker="o", ms=6, color="0.5",
+                                label="particles, not weighed yet"),
+    "infeasible": lambda: Line2D([], [], ls="", marker="x", ms=7, mew=2, color=INFEASIBLE,
+                                 label="infeasible particles (fac = 0)"),
     "path": lambda: Line2D([], [], lw=2, ls="--", color=COLORS["path"], label="graph path"),
     "optimal": lambda: Line2D([], [], lw=2, color=COLORS["optimal"], label="optimal path"),
     "targets": lambda: Line2D([], [], ls="", marker="o", ms=4, color=COLORS["targets"],
@@ -72,18 +85,24 @@ def legend_handles(*parts: str) -> list[Any]:
     return [_LEGEND[p]() for p in parts]
 
 
-def sliders(draw: Callable[..., Any], **widgets: Any) -> None:
-    """Call ``draw`` with sliders in Jupyter; with its defaults when there is no live front end.
+def sliders(draw: Callable[..., Any], static: list[dict[str, Any]] | None = None,
+            **widgets: Any) -> None:
+    """Call ``draw`` with sliders in Jupyter; a few fixed settings where there is no live front end.
 
     ``widgets`` maps the parameters of ``draw`` to ipywidgets controls. Where
-    ``PFIK_STATIC_WIDGETS=1`` (the executed copies the docs render), the
-    figure of the default values is drawn instead, so the page shows what the
-    sliders start from.
+    ``PFIK_STATIC_WIDGETS=1`` (the executed copies the docs render), ``draw``
+    is called once for each setting of ``static`` -- a dict of the parameters
+    to change from their defaults -- so the page shows what moving the slider
+    does; without ``static``, once with the defaults.
     """
     if os.environ.get("PFIK_STATIC_WIDGETS") == "1":
         defaults = {k: v.default for k, v in inspect.signature(draw).parameters.items()
                     if v.default is not inspect.Parameter.empty}
-        draw(**defaults)
+        for setting in static or [{}]:
+            unknown = sorted(set(setting) - set(defaults))
+            if unknown:
+                raise ValueError(f"static: {unknown} are not parameters of {draw.__name__} with defaults")
+            draw(**{**defaults, **setting})
         return
     from ipywidgets import interact
 

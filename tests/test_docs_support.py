@@ -75,3 +75,16 @@ def test_sliders_draw_the_defaults_without_a_front_end(monkeypatch):
     monkeypatch.setenv("PFIK_STATIC_WIDGETS", "1")
     teaching.sliders(lambda spacing=0.15, n=3: calls.append((spacing, n)), spacing=None, n=None)
     assert calls == [(0.15, 3)]
+
+
+def test_sliders_draw_each_static_setting_over_the_defaults(monkeypatch):
+    calls = []
+    monkeypatch.setenv("PFIK_STATIC_WIDGETS", "1")
+
+    def draw(spacing=0.15, n=3):
+        calls.append((spacing, n))
+
+    teaching.sliders(draw, static=[{"spacing": 0.05}, {"n": 7}], spacing=None, n=None)
+    assert calls == [(0.05, 3), (0.15, 7)]
+    with pytest.raises(ValueError, match=r"static: \['sigma'\] are not parameters of draw"):
+        teaching.sliders(draw, static=[{"sigma": 0.1}], spacing=None)
