@@ -23,18 +23,21 @@ from collections.abc import Callable
 from typing import Any
 
 import matplotlib as mpl
+import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from pfik.viz.particles import INFEASIBLE
+from pfik.viz.particles import INFEASIBLE, WEIGHT_COLOURS
 from pfik.viz.scene import COLORS
 
-__all__ = ["legend_handles", "projector_style", "readable", "show", "sliders"]
+__all__ = ["WEIGHTS", "legend_handles", "projector_style", "readable", "show", "sliders"]
 
 MIN_POINTS = 10.0
 
-# draw_cloud's colours: viridis by weight, from 0.15 (weight 0) to 0.9 (the heaviest).
-_HEAVY = mpl.colormaps["viridis"](0.9)
+#: draw_cloud's colours of a particle's weight relative to the heaviest (viridis, over
+#: pfik.viz.particles.WEIGHT_COLOURS): colour ``w / w.max()`` with it, vmin 0, vmax 1.
+WEIGHTS = mpl.colors.ListedColormap(mpl.colormaps["viridis"](np.linspace(*WEIGHT_COLOURS, 256)), "weights")
+_HEAVY = WEIGHTS(1.0)
 
 _LEGEND = {
     "base": lambda: Line2D([], [], ls="", marker="s", ms=8, color=COLORS["base"], label="base $x_0$"),
@@ -50,12 +53,13 @@ _LEGEND = {
                                 label="particles (end-effectors),\ncoloured by weight"),
     "unweighed": lambda: Line2D([], [], ls="", marker="o", ms=6, color="0.5",
                                 label="particles, not weighed yet"),
-    "infeasible": lambda: Line2D([], [], ls="", marker="x", ms=7, mew=2, color=INFEASIBLE,
-                                 label="infeasible particles (fac = 0)"),
+    "infeasible": lambda: Line2D([], [], ls="--", lw=1.5, marker="x", ms=7, mew=2, color=INFEASIBLE,
+                                 label="infeasible particle (fac = 0)"),
     "path": lambda: Line2D([], [], lw=2, ls="--", color=COLORS["path"], label="graph path"),
     "optimal": lambda: Line2D([], [], lw=2, color=COLORS["optimal"], label="optimal path"),
     "targets": lambda: Line2D([], [], ls="", marker="o", ms=4, color=COLORS["targets"],
                               label="intermediate targets"),
+    "trace": lambda: Line2D([], [], lw=1.5, color=COLORS["trace"], label="path of the end-effector"),
 }
 
 

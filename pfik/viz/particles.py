@@ -45,6 +45,9 @@ __all__ = [
 ]
 
 INFEASIBLE = "#d62728"
+#: The span of the colormap a particle's weight is drawn in: weight 0 at the first
+#: value, the heaviest particle at the second (the ends of viridis are too dark / too pale).
+WEIGHT_COLOURS = (0.15, 0.9)
 
 
 def _weight_scale(weights: ArrayLike | None, n: int) -> np.ndarray:
@@ -94,7 +97,8 @@ def draw_cloud(
     joints = chain.joint_positions(theta)  # (N, n+1, 2)
     scale = _weight_scale(weights, len(theta))
     ok = np.ones(len(theta), bool) if feasible is None else np.asarray(feasible, bool)
-    colours = mpl.colormaps[cmap](0.15 + 0.75 * scale)
+    lightest, heaviest = WEIGHT_COLOURS
+    colours = mpl.colormaps[cmap](lightest + (heaviest - lightest) * scale)
     colours[:, 3] = alpha[0] + (alpha[1] - alpha[0]) * scale
     order = np.argsort(scale)  # heavy particles on top
     artists: list[Artist] = []
