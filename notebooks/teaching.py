@@ -9,6 +9,7 @@
   :func:`pfik.viz.particles.draw_cloud`: end-effectors coloured by weight,
   infeasible ones in red), so every figure names the base, the joints, the
   goal, the obstacles and the particles the same way;
+* :func:`draw_base` -- the base, in the same style, where no scene is drawn;
 * :func:`sliders` -- ipywidgets sliders for a drawing function in Jupyter,
   and the figures of a few chosen settings (or of the defaults) where there
   is no live front end (the executed copies the docs render;
@@ -30,7 +31,7 @@ from matplotlib.patches import Patch
 from pfik.viz.particles import INFEASIBLE, WEIGHT_COLOURS
 from pfik.viz.scene import COLORS
 
-__all__ = ["WEIGHTS", "legend_handles", "projector_style", "readable", "show", "sliders"]
+__all__ = ["WEIGHTS", "draw_base", "legend_handles", "projector_style", "readable", "show", "sliders"]
 
 MIN_POINTS = 10.0
 
@@ -61,6 +62,11 @@ _LEGEND = {
                               label="intermediate targets"),
     "trace": lambda: Line2D([], [], lw=1.5, color=COLORS["trace"], label="path of the end-effector"),
 }
+
+
+def draw_base(ax: Any, chain: Any) -> Any:
+    """The base of ``chain`` as :func:`pfik.viz.draw_scene` draws it (for figures without a scene)."""
+    return ax.scatter(*chain.base, marker="s", s=50, color=COLORS["base"], zorder=6)
 
 
 def projector_style() -> None:
