@@ -39,7 +39,7 @@ from pfik.viz.animation import (
     write_gif,
 )
 from pfik.viz.freespace import draw_path, draw_roadmap, draw_targets, draw_trapezoids
-from pfik.viz.scene import COLORS, draw_arm, draw_scene
+from pfik.viz.scene import COLORS, FONT_SIZE, draw_arm, draw_scene
 
 __all__ = [
     "LAYERS",
@@ -164,9 +164,9 @@ def draw_poses(
         artists.append(ax.scatter(*stuck.target, marker="x", s=60, color=COLORS["path"], lw=2,
                                   zorder=8, label="stuck here"))
         artists.append(ax.annotate("stuck", stuck.target, xytext=(6, 6),
-                                   textcoords="offset points", fontsize=8, color=COLORS["path"]))
+                                   textcoords="offset points", fontsize=FONT_SIZE, color=COLORS["path"]))
     status = "reached" if result.reached else f"not reached: {result.reason}"
-    ax.set_title(f"{result.scene.name or 'plan'}: {len(q)} poses, {status}", fontsize=10)
+    ax.set_title(f"{result.scene.name or 'plan'}: {len(q)} poses, {status}", fontsize=FONT_SIZE + 1)
     return artists
 
 
@@ -262,15 +262,22 @@ def preprocessing_figure(result: PlanResult, size: float = 3.6) -> Figure:
         (("graph_path", "optimal"), "(c) optimal path Opt(t, T)"),
         (("optimal", "targets"), "(d) intermediate targets"),
     ]
-    fig, axes = plt.subplots(1, 4, figsize=(4 * size, size))
-    for ax, (layers, title) in zip(axes, panels, strict=True):
+    # Two by two rather than a strip: each panel stays large enough to read when projected.
+    fig, axes = plt.subplots(2, 2, figsize=(2 * size + 0.6, 2 * size + 0.6))
+    for ax, (layers, title) in zip(axes.flat, panels, strict=True):
         draw_preprocessing(ax, result, layers)
-        ax.set_title(title, fontsize=9)
-        ax.set_xticks([])
-        ax.set_yticks([])
-    fig.suptitle(f"{result.scene.name or 'scene'}: pre-processing", fontsize=10)
+        ax.set_title(title, fontsize=FONT_SIZE)
+        _label_axes(ax)
+    fig.suptitle(f"{result.scene.name or 'scene'}: pre-processing", fontsize=FONT_SIZE + 1)
     fig.tight_layout()
     return fig
+
+
+def _label_axes(ax: Axes) -> None:
+    """Scene-unit axis labels and ticks at the projector's smallest readable size."""
+    ax.set_xlabel("x (scene units)", fontsize=FONT_SIZE)
+    ax.set_ylabel("y (scene units)", fontsize=FONT_SIZE)
+    ax.tick_params(labelsize=FONT_SIZE)
 
 
 # -- summary --------------------------------------------------------------------------
@@ -326,19 +333,19 @@ def draw_summary(ax: Axes, result: PlanResult, text_ax: Axes | None = None) -> l
         artists.append(ax.axhline(d0, color=COLORS["arm"], lw=1.2, label="R0 (nothing to try)"))
     artists.append(ax.axhline(result.parameters.epsilon, color=COLORS["goal"], ls="--", lw=1,
                               label="epsilon"))
-    ax.set_xlabel("pose", fontsize=8)
-    ax.set_ylabel("distance to G", fontsize=8)
-    ax.tick_params(labelsize=7)
+    ax.set_xlabel("pose (index along the trajectory)", fontsize=FONT_SIZE)
+    ax.set_ylabel("distance to G (scene units)", fontsize=FONT_SIZE)
+    ax.tick_params(labelsize=FONT_SIZE)
     ax.set_ylim(bottom=0)
-    ax.legend(fontsize=6.5, loc="upper right", frameon=False)
+    ax.legend(fontsize=FONT_SIZE, loc="upper right", frameon=False)
     text = "\n".join(summary_lines(result))
     if text_ax is not None:
         text_ax.set_axis_off()
         artists.append(text_ax.text(0.0, 1.0, text, transform=text_ax.transAxes, va="top",
-                                    ha="left", fontsize=7.5, family="monospace", wrap=True))
+                                    ha="left", fontsize=FONT_SIZE, family="monospace", wrap=True))
     else:
         artists.append(ax.text(0.0, 1.03, text, transform=ax.transAxes, va="bottom", ha="left",
-                               fontsize=7, family="monospace"))
+                               fontsize=FONT_SIZE, family="monospace"))
     return artists
 
 
@@ -354,22 +361,22 @@ def plan_figure(result: PlanResult, size: float = 4.2, max_poses: int = 20) -> F
     >>> plt.close(fig)
     """
     result = as_plan_result(result)
-    fig = plt.figure(figsize=(3.2 * size, size + 0.4))
-    grid = fig.add_gridspec(1, 3, width_ratios=(1, 1, 1.1), left=0.02, right=0.985, bottom=0.11,
-                            top=0.92, wspace=0.14)
-    ax_pre = fig.add_subplot(grid[0])
+    # Two by two, at most about 10 in wide, every text at FONT_SIZE: readable when projected.
+    fig = plt.figure(figsize=(2 * size + 1.2, 2 * size + 0.8))
+    grid = fig.add_gridspec(2, 2, height_ratios=(1.0, 0.8), left=0.08, right=0.98, bottom=0.07,
+                            top=0.95, wspace=0.25, hspace=0.22)
+    ax_pre = fig.add_subplot(grid[0, 0])
     draw_preprocessing(ax_pre, result)
-    ax_pre.set_title("pre-processing: trapezoids, graph path, optimal path, targets",
-                     fontsize=8.5)
-    if ax_pre.get_legend_handles_labels()[0]:
-        ax_pre.legend(fontsize=6.5, loc="lower left", frameon=True, framealpha=0.9)
-    ax_pose = fig.add_subplot(grid[1])
+    ax_pre.set_title("pre-processing: map, paths, targets", fontsize=FONT_SIZE)
+    ax_pose = fig.add_subplot(grid[0, 1])
     draw_poses(ax_pose, result, max_poses=max_poses)
-    inner = grid[2].subgridspec(2, 1, height_ratios=(1.0, 1.25), hspace=0.1)
-    ax_text = fig.add_subplot(inner[0])
-    ax_sum = fig.add_subplot(inner[1])
+    ax_text = fig.add_subplot(grid[1, 0])
+    ax_sum = fig.add_subplot(grid[1, 1])
     draw_summary(ax_sum, result, text_ax=ax_text)
+    handles, labels = ax_pre.get_legend_handles_labels()
+    if handles:  # under the summary text, where it covers nothing
+        ax_text.legend(handles, labels, fontsize=FONT_SIZE, loc="lower left", ncol=2,
+                       frameon=False, title="pre-processing", title_fontsize=FONT_SIZE)
     for ax in (ax_pre, ax_pose):
-        ax.set_xticks([])
-        ax.set_yticks([])
+        _label_axes(ax)
     return fig

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from pfik.chain import Chain
 from pfik.scene import Scene
 
-__all__ = ["COLORS", "draw_arm", "draw_scene", "scene_figure"]
+__all__ = ["COLORS", "FONT_SIZE", "draw_arm", "draw_scene", "scene_figure"]
 
 #: Colours used across pfik's figures.
 COLORS = {
@@ -36,6 +36,9 @@ COLORS = {
     "targets": "#00798c",
     "trace": "#6a4c93",
 }
+
+#: Smallest text size (points) of pfik's figures: readable when projected.
+FONT_SIZE = 10
 
 
 def draw_arm(
