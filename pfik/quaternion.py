@@ -1,10 +1,11 @@
-"""Unit quaternions for composing the rotations of a planar chain (section 3).
+r"""Unit quaternions for composing the rotations of a planar chain (section 3).
 
 The paper represents link rotations with unit quaternions: a rotation by
-``theta`` radians about the unit axis ``n`` is ``q = (cos(theta/2), sin(theta/2) n)``
-and turns a vector ``v`` into ``q v q^-1``. In the plane every axis is ``z``,
+:math:`\theta` radians about the unit axis :math:`n` is
+:math:`q = (\cos(\theta/2), \sin(\theta/2)\, n)` and turns a vector :math:`v` into
+:math:`q v q^{-1}`. In the plane every axis is ``z``,
 so composing the joint rotations of a chain is quaternion multiplication, and
-the heading of link ``i`` comes from the product ``q_0 q_1 ... q_i``.
+the heading of link :math:`i` comes from the product :math:`q_0 q_1 \cdots q_i`.
 
 This module keeps that formulation visible and testable. The fast closed form
 in :class:`pfik.Chain` (cumulative sums of angles) is what pfik uses; the
@@ -64,7 +65,7 @@ def conjugate(q: ArrayLike) -> FloatArray:
 
 
 def rotate(q: ArrayLike, v: ArrayLike) -> FloatArray:
-    """Rotate 3-vectors ``v`` (``(..., 3)``) by unit quaternions ``q``: ``q v q^-1``.
+    r"""Rotate 3-vectors ``v`` (``(..., 3)``) by unit quaternions ``q``: :math:`q v q^{-1}`.
 
     Examples
     --------

@@ -1,4 +1,4 @@
-"""Swept-motion checks: is a whole joint-space motion free, not only its samples?
+r"""Swept-motion checks: is a whole joint-space motion free, not only its samples?
 
 The motion from ``theta_a`` to ``theta_b`` is the straight line in joint space,
 ``theta(s) = theta_a + s (theta_b - theta_a)`` for ``s`` in ``[0, 1]`` (angles
@@ -30,11 +30,11 @@ the check asks how far the motion can go before anything *could* touch:
 
 * **obstacles** -- ``fcl.distance`` gives the clearance ``d`` of each link to
   each nearby convex obstacle piece, and the nearest points. A link cannot
-  reach the piece before ``d / V_i`` (first order), nor before one of its
+  reach the piece before :math:`d / V_i` (first order), nor before one of its
   corners crosses the line that separates it from the piece (second order):
   the line comes from the nearest points and is re-measured exactly in numpy,
-  and a corner at gap ``g`` from it, closing at rate ``r``, cannot cross while
-  ``g - r h - A_i h ** 2 / 2 > 0``. The second bound matters when a link
+  and a corner at gap :math:`g` from it, closing at rate :math:`r`, cannot cross while
+  :math:`g - r h - A_i h^2 / 2 > 0`. The second bound matters when a link
   slides past a corner, where the first one creeps forward in ever smaller
   steps.
 * **the border of B** -- the same corner-and-line bound, with the four walls.
@@ -114,7 +114,9 @@ def segment_distance(p0: FloatArray, p1: FloatArray, q0: FloatArray, q1: FloatAr
 
 
 def time_to_reach(gap: FloatArray, rate: FloatArray, accel: FloatArray | float) -> FloatArray:
-    """Smallest ``h > 0`` with ``gap - rate * h - accel * h**2 / 2 = 0`` (``inf`` if none).
+    r"""Smallest :math:`h > 0` with :math:`g - r h - a h^2 / 2 = 0` (``inf`` if none).
+
+    :math:`g` is ``gap``, :math:`r` ``rate`` and :math:`a` ``accel``.
 
     A quantity that is ``gap > 0`` now, shrinks at ``rate`` and whose rate
     changes by at most ``accel`` per unit time stays positive for ``h`` below

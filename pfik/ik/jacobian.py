@@ -20,7 +20,7 @@ modes are the point of notebook 03:
 
 * **Singularities.** At the straight pose (all angles zero) every column of
   ``J`` is perpendicular to the arm, so a target along the arm is in the null
-  space of ``J^T`` and ``J^+ dX = 0``: the arm cannot move (``"singular"``).
+  space of :math:`J^{T}` and :math:`J^{+} \Delta X = 0`: the arm cannot move (``"singular"``).
 * **Local minima.** The end-effector heads straight for the target; an
   obstacle in the way stops it (``"collision"`` -- the next step would touch
   it) or a secondary task balances the main one (``"stalled"``).
@@ -73,7 +73,7 @@ SecondaryTask = Callable[[FloatArray], ArrayLike]
 
 
 def null_space_projector(jacobian: ArrayLike, rcond: float = 1e-10) -> FloatArray:
-    """``I - J^+ J`` for a ``(2, n)`` Jacobian: the joint motions invisible at the end-effector.
+    r"""The projector :math:`I - J^{+} J` for a ``(2, n)`` Jacobian: motions the end-effector does not see.
 
     Examples
     --------
@@ -95,7 +95,7 @@ def step(
     secondary: SecondaryTask | None = None,
     rcond: float = 1e-6,
 ) -> FloatArray:
-    """One step ``J^+ dX + alpha (I - J^+ J) dz`` of section 2.1 (radians).
+    r"""One step :math:`J^{+} \Delta X + \alpha (I - J^{+} J) \Delta z` of section 2.1 (radians).
 
     Parameters
     ----------
@@ -222,7 +222,7 @@ def solve_jacobian(
         Longest end-effector move asked for per iteration, scene units.
     max_joint_step : float or None
         Largest joint motion per iteration, radians: a longer step is scaled
-        down (near a singularity ``J^+`` asks for huge joint velocities).
+        down (near a singularity :math:`J^{+}` asks for huge joint velocities).
         ``None`` applies the step as it is.
     tolerance : float
         Success distance, scene units.

@@ -164,7 +164,7 @@ def safe_weights(weights: ArrayLike, name: str = "weights") -> NDArray[np.float6
 
 
 def effective_sample_size(weights: ArrayLike) -> float:
-    """Effective sample size ``1 / sum(w_i**2)`` of normalised weights.
+    r"""Effective sample size :math:`1 / \sum_i w_i^2` of normalised weights :math:`w_i`.
 
     ``N`` for equal weights, 1 when one particle carries all the weight, 0 when
     every weight is zero.

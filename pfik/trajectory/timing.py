@@ -260,7 +260,7 @@ class _RuckigMotion:
 
 
 class _MinimumJerkMotion:
-    """``s = 10 u^3 - 15 u^4 + 6 u^5``, ``u = t / T``, with ``T`` the shortest within limits."""
+    r""":math:`s = 10 u^3 - 15 u^4 + 6 u^5`, :math:`u = t / T`, with :math:`T` the shortest within limits."""
 
     def __init__(self, D: float, v: float, a: float, j: float) -> None:
         self.duration = max(_MJ_PEAK_VELOCITY * D / v, math.sqrt(_MJ_PEAK_ACCELERATION * D / a),
