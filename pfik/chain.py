@@ -114,11 +114,13 @@ def forward_kinematics(
     >>> np.round(k.offsets(), 12).tolist()
     [(1+2j), 2j]
     """
-    phi = theta.cumsum(axis=-1)
+    # (np.add.accumulate is what cumsum calls, the same sums bit for bit, without
+    # its wrapper: this kernel runs on a few angles thousands of times per plan.)
+    phi = np.add.accumulate(theta, axis=-1)
     heading = np.exp(phi * 1j)
     joints = np.empty((*phi.shape[:-1], phi.shape[-1] + 1), dtype=np.complex128)
     joints[..., 0] = base
-    (heading * lengths).cumsum(axis=-1, out=joints[..., 1:])
+    np.add.accumulate(heading * lengths, axis=-1, out=joints[..., 1:])
     if base:
         joints[..., 1:] += base
     return Kinematics(phi, heading, joints)

@@ -356,7 +356,8 @@ def test_estimate_is_a_checked_particle_never_a_mean():
 
 
 def test_history_records_each_iteration():
-    res = solve_ik(ARM, (1.0, 1.5), rng=0, history=True, n_particles=12, tolerance=1e-6)
+    res = solve_ik(ARM, (1.0, 1.5), rng=0, history=True, n_particles=12, tolerance=1e-6,
+                   direct=False)
     assert len(res.history) == res.iterations + 1
     assert res.history[0].iteration == 0
     for k, rec in enumerate(res.history):
@@ -548,8 +549,11 @@ def test_far_particles_fold_onto_the_target():
         errors[fold] = pf.errors.min()
     assert errors[0.2] < 1e-12
     assert errors[None] > 1e-3
-    res = solve_ik(ARM, target, tolerance=1e-9, rng=0)
+    res = solve_ik(ARM, target, tolerance=1e-9, rng=0, direct=False)
     assert res.success and res.iterations == 1
+    # With stage 0 (the default) the start itself folds: no iteration at all.
+    res = solve_ik(ARM, target, tolerance=1e-9, rng=0)
+    assert res.success and res.iterations == 0
 
 
 @pytest.mark.parametrize("target", [(0.15, -0.1), (0.0, 0.3), (-0.35, 0.05)])
@@ -563,8 +567,10 @@ def test_targets_near_the_base_fold_two_joints(target):
     assert pf.errors.min() < 1e-12
     np.testing.assert_allclose(ARM.end_effector(pf.particles[np.argmin(pf.errors)]), target,
                                atol=1e-12)
-    res = solve_ik(ARM, target, tolerance=1e-9, rng=0)
+    res = solve_ik(ARM, target, tolerance=1e-9, rng=0, direct=False)
     assert res.success and res.iterations == 1
+    res = solve_ik(ARM, target, tolerance=1e-9, rng=0)  # stage 0 folds two joints of the start
+    assert res.success and res.iterations == 0
 
 
 def test_default_resampling_threshold_depends_on_the_proposal():

@@ -26,10 +26,14 @@ BOUNDS = (-1.0, -1.0, 3.0, 3.0)
 
 def by_hand(pf: ParticleFilterIK, target, initial, tolerance, max_iterations, seed):
     """The loop of ParticleFilterIK.solve, written out from the stage functions."""
-    rng = np.random.default_rng(seed)
     spec, fac = pf.spec, pf.feasibility
     target = np.asarray(target, dtype=float)[None]  # one cloud: a leading axis of 1
     start = np.asarray(initial, dtype=float)[None]
+    if spec.direct is not None and max_iterations > 0:  # stage 0 ("pfik"): draws nothing
+        hit = stages.fold_start(spec, fac, start, target, tolerance, spec.direct)
+        if hit.found[0]:
+            return stages.wrap_exact(hit.theta[0]), hit.error[0], 0
+    rng = np.random.default_rng(seed)
     cloud = stages.initialise(spec, fac, start, target, tolerance, rng, defer=max_iterations > 0)
     iterations = 0
     while cloud.best_error > tolerance and iterations < max_iterations:
@@ -206,7 +210,8 @@ def test_batch_progress_is_reported_when_asked():
 def test_batch_errors_are_those_of_its_configurations():
     """The arrays of a batch agree with each other: error = |FK(configuration) - target|."""
     targets = ARM.end_effector(ARM.sample(5, rng=3))
-    batch = solve_ik(ARM, targets, tolerance=1e-5, rng=0)
-    assert batch.success.all() and (batch.iterations == 1).all()
-    errors = np.hypot(*(ARM.end_effector(batch.configurations) - targets).T)
-    np.testing.assert_allclose(errors, batch.error, atol=1e-12)
+    for direct in (False, True):
+        batch = solve_ik(ARM, targets, tolerance=1e-5, rng=0, direct=direct)
+        assert batch.success.all() and (batch.iterations == (0 if direct else 1)).all()
+        errors = np.hypot(*(ARM.end_effector(batch.configurations) - targets).T)
+        np.testing.assert_allclose(errors, batch.error, atol=1e-12)

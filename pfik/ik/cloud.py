@@ -60,6 +60,9 @@ class FilterSpec:
     patience : int or None
         Iterations without a 1 % improvement after which mutation re-spreads
         the lighter half of the cloud; ``None`` never.
+    direct : float or None
+        Stage 0 (:mod:`pfik.ik.direct`): fold the start itself when it is
+        farther than ``direct * reach`` from the target; ``None``: no stage 0.
 
     Derived, read-only: ``reach``, ``base`` (``x + iy``) and ``limits`` of
     the chain, ``kappa``, the concentration ``1 / start_scale^2`` of the
@@ -75,6 +78,7 @@ class FilterSpec:
     ess_threshold: float = 0.0
     start_scale: float = np.pi
     patience: int | None = 3
+    direct: float | None = None
     reach: float = field(init=False, repr=False)
     base: complex = field(init=False, repr=False)
     limits: FloatArray | None = field(init=False, repr=False)
@@ -231,6 +235,6 @@ def wrap_exact(theta: FloatArray) -> FloatArray:
     The planner hands poses back in as the next start, and compares them.
     """
     inside = (theta >= -np.pi) & (theta < np.pi)
-    if inside.all():
+    if np.count_nonzero(inside) == inside.size:  # (cheaper than .all() on a few angles)
         return theta.copy()
     return np.where(inside, theta, wrap_angles(theta))

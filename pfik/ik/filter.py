@@ -51,9 +51,9 @@ from pfik.ik import stages
 from pfik.ik.cloud import MAX_PARTICLES, Cloud, FilterSpec, FloatArray
 from pfik.ik.feasibility import Checker, Feasibility
 from pfik.ik.presets import compose, preset_options
-from pfik.ik.proposals import Proposal
+from pfik.ik.proposals import Fold, Proposal
 from pfik.ik.resampling import check_scheme
-from pfik.ik.result import IKResult, IterationRecord, Outcome, iteration_record
+from pfik.ik.result import IKResult, IterationRecord, Outcome, direct_record, iteration_record
 from pfik.ik.stepping import Stepping
 
 __all__ = ["ParticleFilterIK", "as_vector", "check_limits"]
@@ -63,12 +63,12 @@ def as_vector(value: ArrayLike, name: str, n: int) -> FloatArray:
     """``value`` as a new finite float array of shape ``(n,)``, or ``ValueError`` naming it.
 
     A float array of the right shape (what the planner and the benchmarks
-    pass, thousands of times) skips the general validation: a finite sum
-    means finite entries.
+    pass, thousands of times) skips the general validation: a finite dot
+    product means finite entries (an overflow takes the general way).
     """
     if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
         arr = value.copy()
-        if math.isfinite(float(arr.sum())):
+        if math.isfinite(arr.dot(arr)):
             return arr
     return as_finite_array(value, name, (n,))
 
@@ -134,6 +134,13 @@ class ParticleFilterIK(Stepping):
         The predict stage's moves with their mixing fractions (summing to 1),
         instead of the ones ``guided``, ``adaptive``, ``damping``, ``swing``
         and ``fold`` describe.
+    direct : bool or None
+        Before any cloud, fold the start pose itself in closed form
+        (:mod:`pfik.ik.direct`, stage 0: no random draw) and stop there when
+        a fold is within tolerance and feasible. ``None``: on when the
+        proposals are the ones the options compose and they fold (``fold``
+        not None, ``swing``, ``guided > 0``), off for explicit ``proposals``.
+        In free space, from a far start, this stage answers most queries.
 
     Examples
     --------
@@ -166,6 +173,7 @@ class ParticleFilterIK(Stepping):
         fold: float | None = 0.2,
         self_collision: bool = True,
         proposals: Sequence[tuple[float, Proposal]] | None = None,
+        direct: bool | None = None,
     ) -> None:
         if not isinstance(chain, Chain):
             raise ValueError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
@@ -188,6 +196,10 @@ class ParticleFilterIK(Stepping):
             raise ValueError(f"start_scale: expected a distance > 0 in radians, got {start_scale!r}")
         if patience is not None and (not is_integer(patience) or patience < 1):
             raise ValueError(f"patience: expected an integer >= 1 or None, got {patience!r}")
+        if direct is None:
+            direct = proposals is None and fold is not None and bool(swing) and guided > 0
+        elif not isinstance(direct, bool | np.bool_):
+            raise ValueError(f"direct: expected True, False or None, got {direct!r}")
         if proposals is None:
             proposals = compose(sigma, guided, adaptive, damping, swing, fold)
         proposals = tuple((float(f), p) for f, p in proposals)
@@ -201,6 +213,7 @@ class ParticleFilterIK(Stepping):
             chain=chain, n_particles=int(n_particles), sigma=sigma, proposals=proposals,
             resampling=resampling, ess_threshold=ess_threshold, start_scale=start_scale,
             patience=None if patience is None else int(patience),
+            direct=(Fold().far if fold is None else float(fold)) if direct else None,
         )
         self.feasibility = Feasibility(chain, checker, bounds, obstacles, self_collision)
         # The stepping methods' cloud (never read by solve()).
@@ -301,8 +314,10 @@ class ParticleFilterIK(Stepping):
         n = self.chain.n_links
         theta0 = np.zeros(n) if initial is None else as_vector(initial, "initial", n)
         records: list[IterationRecord] | None = [] if history else None
-        out = self.run(tgt[None], theta0[None], tolerance, max_iterations, as_generator(rng),
-                       records, deadline)
+        if not (rng is None or isinstance(rng, np.random.Generator)
+                or (is_integer(rng) and rng >= 0)):
+            as_generator(rng)  # its error; a generator is made only when a cloud needs it (run)
+        out = self.run(tgt[None], theta0[None], tolerance, max_iterations, rng, records, deadline)
         result = self.result_of(out, 0, tgt, tolerance, time.perf_counter() - t0, records)
         if (deadline is not None and not result.success and result.iterations < max_iterations
                 and time.perf_counter() > deadline):
@@ -315,18 +330,50 @@ class ParticleFilterIK(Stepping):
         starts: FloatArray,
         tolerance: float,
         max_iterations: int,
-        rng: np.random.Generator,
+        rng: RNGLike,
         records: list[IterationRecord] | None = None,
         deadline: float | None = None,
     ) -> Outcome:
         """The loop of :meth:`solve` over ``G`` clouds at once, one per target.
 
         ``targets`` ``(G, 2)`` (scene units) and ``starts`` ``(G, n)``
-        (radians) are validated already. A cloud leaves the loop as soon as
-        its best is within ``tolerance``; the others go on, so the stages of
-        one iteration see only the clouds still going. ``records`` (``G = 1``
-        only) collects an :class:`IterationRecord` per iteration, and then
-        every particle is checked.
+        (radians) are validated already. With ``spec.direct``, stage 0
+        (:func:`pfik.ik.direct.fold_start`, no random draw) answers what it
+        can first; the other targets go through :meth:`iterate`, and
+        ``rng`` becomes a generator only then. ``records`` (``G = 1`` only)
+        collects an :class:`IterationRecord` per iteration.
+        """
+        if self.spec.direct is None or max_iterations == 0:
+            return self.iterate(targets, starts, tolerance, max_iterations, as_generator(rng),
+                                records, deadline)
+        hit = stages.fold_start(self.spec, self.feasibility, starts, targets, tolerance,
+                                self.spec.direct)
+        if not hit.found.any():
+            return self.iterate(targets, starts, tolerance, max_iterations, as_generator(rng),
+                                records, deadline)
+        if records is not None:
+            records.append(direct_record(hit, targets[0], self.feasibility, self.spec))
+        out = Outcome.answered_by(hit, self.spec.n_particles)
+        rest = (~hit.found).nonzero()[0]
+        if rest.size:
+            out.put(rest, self.iterate(targets[rest], starts[rest], tolerance, max_iterations,
+                                       as_generator(rng), records, deadline))
+        return out
+
+    def iterate(
+        self,
+        targets: FloatArray,
+        starts: FloatArray,
+        tolerance: float,
+        max_iterations: int,
+        rng: np.random.Generator,
+        records: list[IterationRecord] | None = None,
+        deadline: float | None = None,
+    ) -> Outcome:
+        """Stages 1-5 on ``G`` clouds: a cloud leaves as soon as its best is within ``tolerance``.
+
+        The others go on, so the stages of one iteration see only the
+        clouds still going. With ``records`` (``G = 1``) every particle is checked.
         """
         spec, fac = self.spec, self.feasibility
         lazy = records is None
@@ -381,12 +428,15 @@ class ParticleFilterIK(Stepping):
         err = float(out.best_error[i])
         success = err <= tolerance
         ee = out.best_end_effector[i]
-        return IKResult(configuration=stages.wrap_exact(out.best[i]),
-                        end_effector=np.array([ee.real, ee.imag]), error=err,
+        best = stages.wrap_exact(out.best[i])
+        if out.answered is not None and out.answered[i]:  # stage 0: no cloud, the one pose
+            particles, weights = best[None].copy(), np.ones(1)
+        else:
+            particles, weights = out.particles[i].copy(), out.weights[i].copy()
+        return IKResult(configuration=best, end_effector=np.array([ee.real, ee.imag]), error=err,
                         iterations=int(out.iterations[i]), success=bool(success),
                         reason=self.reason(out, i, target, tolerance), elapsed=elapsed,
-                        target=target, history=records, particles=out.particles[i].copy(),
-                        weights=out.weights[i].copy())
+                        target=target, history=records, particles=particles, weights=weights)
 
     def reason(self, out: Outcome, i: int, target: FloatArray, tolerance: float) -> str | None:
         """Why cloud ``i`` of a :meth:`run` missed ``target`` (``None``: it did not)."""

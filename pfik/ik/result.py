@@ -20,9 +20,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from pfik.chain import Kinematics
+from pfik.chain import Kinematics, forward_kinematics
 from pfik.ik import stages
 from pfik.ik.cloud import Cloud
+from pfik.ik.direct import Direct
 
 __all__ = [
     "REASONS",
@@ -31,6 +32,7 @@ __all__ = [
     "IKResult",
     "IterationRecord",
     "Outcome",
+    "direct_record",
     "iteration_record",
 ]
 
@@ -257,6 +259,29 @@ class Outcome:
     iterations: NDArray[np.int64]  # (G,)
     particles: FloatArray  # (G, N, n) radians: each cloud as it left the loop
     weights: FloatArray  # (G, N)
+    answered: NDArray[np.bool_] | None = None  # (G,) by stage 0, without a cloud (None: none)
+
+    @classmethod
+    def answered_by(cls, hit: Direct, n_particles: int) -> Outcome:
+        """The outcome of stage 0 (:func:`pfik.ik.direct.fold_start`) for ``G`` targets.
+
+        The rows it did not answer are to be filled by :meth:`put`; their
+        ``particles`` and ``weights`` are left unset (no cloud was built).
+        """
+        g, m = hit.theta.shape
+        return cls(hit.theta, hit.found.copy(), hit.error, hit.end_effector,
+                   np.zeros(g, dtype=np.int64), np.empty((g, n_particles, m)),
+                   np.empty((g, n_particles)), hit.found)
+
+    def put(self, rows: NDArray[np.intp], other: Outcome) -> None:
+        """Rows ``rows`` from ``other``, the outcome of those targets' clouds."""
+        self.best[rows] = other.best
+        self.has_best[rows] = other.has_best
+        self.best_error[rows] = other.best_error
+        self.best_end_effector[rows] = other.best_end_effector
+        self.iterations[rows] = other.iterations
+        self.particles[rows] = other.particles
+        self.weights[rows] = other.weights
 
     def store(self, rows: NDArray[np.intp], cloud: Cloud) -> None:
         """Keep the bests of ``cloud`` (one per row of ``rows``) and the cloud itself."""
@@ -266,6 +291,22 @@ class Outcome:
         self.best_end_effector[rows] = cloud.best_end_effector
         self.particles[rows] = cloud.particles
         self.weights[rows] = cloud.weights
+
+
+def direct_record(hit: Direct, target: FloatArray, feasibility: Any,
+                  spec: Any) -> IterationRecord:
+    """The record of stage 0's answer (``G = 1``): its candidates, all weight on the answer."""
+    cand = hit.candidates[0]
+    kin = forward_kinematics(cand, spec.chain.lengths, spec.base)
+    weights = np.zeros(len(cand))
+    weights[hit.chosen[0]] = 1.0
+    return IterationRecord(
+        iteration=0, particles=cand.copy(), weights=weights,
+        errors=np.abs(kin.end_effector - complex(target[0], target[1])),
+        feasible=feasibility(cand, kin), guided=np.ones(len(cand), dtype=bool),
+        sigma=np.zeros(len(cand)), ess=1.0, resampled=False, indexes=None, mutated=0,
+        best=stages.wrap_exact(hit.theta[0]), best_error=float(hit.error[0]),
+    )
 
 
 def iteration_record(cloud: Cloud, iteration: int, target: FloatArray, feasibility: Any,

@@ -25,6 +25,9 @@ one solve), so a batch of targets costs a few numpy calls per stage, not a
 few per target: arrays have a leading axis ``G`` (see :class:`~pfik.ik.cloud.Cloud`),
 targets are ``(G, 2)`` (scene units) and starts ``(G, n)`` (radians).
 
+0. :func:`fold_start` (pfik's preset only, :mod:`pfik.ik.direct`) -- the
+   closed-form folds of the start pose itself, no draw; a query it answers
+   ends there, before any cloud;
 1. :func:`initialise` -- ``N`` particles around the start ``R_0``;
 2. :func:`predict` (exploration) -- every particle moves by one of the
    filter's proposals (:mod:`pfik.ik.proposals`);
@@ -47,12 +50,13 @@ from numpy.typing import NDArray
 from pfik.chain import Kinematics, forward_kinematics
 from pfik.ik.best import ONE_TRUE, all_true, remember_best, set_best
 from pfik.ik.cloud import Cloud, FilterSpec, FloatArray, project, wrap_exact
+from pfik.ik.direct import fold_start
 from pfik.ik.feasibility import Feasibility
 from pfik.ik.mutation import replace_zero_weights, respread
 from pfik.ik.proposals import view_of
 from pfik.ik.resampling import resample as filterpy_resample
 
-__all__ = ["estimate", "initialise", "mutate", "predict", "resample", "weights"]
+__all__ = ["estimate", "fold_start", "initialise", "mutate", "predict", "resample", "weights"]
 
 BoolArray = NDArray[np.bool_]
 

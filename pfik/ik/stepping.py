@@ -1,9 +1,10 @@
 """Stepping the filter's stages one at a time, like a filterpy filter (notebook 04).
 
 :class:`Stepping` gives :class:`pfik.ik.ParticleFilterIK` the methods
-``initialise``, ``predict``, ``update``, ``resample``, ``mutate`` and
-``estimate``. Each runs one pure stage function of :mod:`pfik.ik.stages` on
-a cloud the filter keeps for inspection (``cloud``, and ``particles``,
+``initialise``, ``direct`` (stage 0, pfik's preset), ``predict``,
+``update``, ``resample``, ``mutate`` and ``estimate``. Each runs one pure
+stage function of :mod:`pfik.ik.stages` on a cloud the filter keeps for
+inspection (``cloud``, and ``particles``,
 ``weights``, ... of its one cloud). :meth:`~pfik.ik.ParticleFilterIK.solve`
 never reads that cloud: it is for looking at, nothing carries into a solve.
 """
@@ -15,7 +16,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from pfik._random import RNGLike, as_generator
 from pfik._validate import as_finite_array
+from pfik.chain import wrap_angles
 from pfik.ik import stages
+from pfik.ik.best import set_best
 from pfik.ik.cloud import Cloud, FilterSpec, FloatArray
 from pfik.ik.feasibility import Feasibility
 
@@ -69,6 +72,28 @@ class Stepping:
             raise ValueError("target: expected a point (x, y) in scene units, got None "
                              "and no earlier update() to take one from")
         return self.target
+
+    def direct(self, target: ArrayLike) -> bool:
+        """Stage 0 on the kept cloud's start: whether a closed-form fold answers ``target``.
+
+        :func:`pfik.ik.direct.fold_start` (filters with ``spec.direct``, the
+        ``"pfik"`` preset; always False for the others). An answer becomes
+        the kept cloud's best, so :meth:`estimate` returns what
+        :meth:`~pfik.ik.ParticleFilterIK.solve` returns (which stops there,
+        without a cloud). Nothing is drawn: the stages after it see the same
+        ``rng`` as without it.
+        """
+        aim = self._aim(target)
+        cloud = self._cloud()
+        if self.spec.direct is None:
+            return False
+        hit = stages.fold_start(self.spec, self.feasibility, cloud.start, aim[None],
+                                self.tolerance, self.spec.direct)
+        if hit.found[0]:
+            delta = wrap_angles(hit.theta - cloud.start)
+            self.cloud = set_best(cloud, hit.found, hit.theta, hit.end_effector, hit.error,
+                                  np.sqrt(np.einsum("ij,ij->i", delta, delta)))
+        return bool(hit.found[0])
 
     def predict(self, target: ArrayLike | None = None) -> None:
         """Stage 2 on the kept cloud (``target``: default the last update's)."""

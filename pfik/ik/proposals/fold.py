@@ -49,6 +49,8 @@ Examples
 
 from __future__ import annotations
 
+import cmath
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,7 +58,7 @@ from numpy.typing import NDArray
 
 from pfik.ik.proposals.base import ComplexArray, FloatArray, IntArray, Move, View
 
-__all__ = ["OTHER_ELBOW", "Fold", "fold_steps", "turn_to"]
+__all__ = ["OTHER_ELBOW", "Fold", "fold_steps", "turn_to", "turn_to_one"]
 
 #: Fraction of folding particles that take the larger of the two turns (the
 #: other elbow): 1 in 4 gave the most solves within 2 ms in the cluttered
@@ -81,6 +83,21 @@ def turn_to(
     psi = np.arctan2(pv.imag, pv.real)
     delta = np.copysign(np.arccos(np.maximum(np.minimum(k, 1.0), -1.0)), psi) * other - psi
     return delta, ok, x + v * (np.exp(1j * delta) - 1.0)
+
+
+def turn_to_one(x: complex, v: complex, d2: float, other: float) -> tuple[float, bool, complex]:
+    """:func:`turn_to` of one point, in Python scalars (stage 0 folds one pose, :mod:`pfik.ik.direct`).
+
+    The same formulas, term for term: on a handful of numbers, numpy's
+    per-call overhead (about a microsecond a call) would cost more than the
+    arithmetic. A test checks that the two agree.
+    """
+    pv = (x - v).conjugate() * v
+    ax = abs(x)
+    k = (pv.real + 0.5 * (d2 - ax * ax)) / (abs(pv) + 1e-300)
+    psi = math.atan2(pv.imag, pv.real)
+    delta = math.copysign(math.acos(max(min(k, 1.0), -1.0)), psi) * other - psi
+    return delta, abs(k) <= 1.0, x + v * (cmath.exp(1j * delta) - 1.0)
 
 
 def _two_joint_rows(view: View, rows: IntArray, ok: NDArray[np.bool_]) -> IntArray | None:

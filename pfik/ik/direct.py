@@ -1,0 +1,241 @@
+r"""Stage 0 of pfik's preset: fold the start pose itself, in closed form, before any cloud.
+
+The ``"pfik"`` preset's guided particles fold when they are far from the
+target (:mod:`pfik.ik.proposals.fold`): turn one joint so that the
+end-effector is as far from the base as the target, then swing the base onto
+it. From a start farther than ``far * reach`` from its target (scene units),
+this stage does that to the start pose alone, once for every joint
+``j = 1 .. n-1`` and both elbows (``2 (n - 1)`` candidates), with the fold's
+own maths and no random draw. The candidates within ``tolerance`` that pass
+``fac()`` (joint limits, ``B``, one call of the collision checker for all of
+them) are answers; the one nearest the start in joint space wins, as in the
+weights stage (:func:`pfik.ik.best.remember_best`). A query it answers ends
+here, with ``iterations = 0``, and no particle cloud is ever built; the
+others go on to :func:`pfik.ik.stages.initialise` with the same ``rng``,
+untouched, so the rest of the solve is exactly the filter's.
+
+Honest accounting: in free space, from the zero pose of ``benchmarks/ik.py``,
+this closed-form stage -- not the particle filter -- answers nearly every
+query (``mean_iterations`` there is close to 0). The cloud does the work
+when every fold collides or breaks a limit, and for near targets (the
+planner's steps, ``reach / 24`` apart, never use this stage). The paper's
+preset has no such stage (``direct=False``).
+
+Examples
+--------
+>>> import numpy as np
+>>> import pfik
+>>> from pfik.ik import ParticleFilterIK
+>>> pf = ParticleFilterIK(pfik.Chain([1.0, 0.8, 0.6]))
+>>> hit = fold_start(pf.spec, pf.feasibility, np.zeros((1, 3)), np.array([[1.2, 0.9]]), 1e-6)
+>>> bool(hit.found[0]), bool(hit.error[0] < 1e-12), hit.candidates.shape
+(True, True, (1, 4, 3))
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pfik.chain import forward_kinematics
+from pfik.ik.cloud import FilterSpec, FloatArray, project
+from pfik.ik.feasibility import Feasibility
+from pfik.ik.proposals import view_of
+from pfik.ik.proposals.fold import OTHER_ELBOW, fold_steps, turn_to, turn_to_one
+
+__all__ = ["Direct", "fold_start"]
+
+_TWO_PI = 2.0 * np.pi
+
+
+class Direct(NamedTuple):
+    """What :func:`fold_start` found for ``G`` starts (``K = 2 (n - 1)`` candidates each).
+
+    Attributes
+    ----------
+    found : (G,) ndarray of bool
+        A candidate within tolerance passed ``fac()``: the query is answered.
+    theta : (G, n) ndarray
+        The answer (radians), where found.
+    end_effector : (G,) complex ndarray
+        Where it puts the end-effector, ``x + iy`` (scene units).
+    error : (G,) ndarray
+        Its distance to the target, scene units (``inf`` where not found).
+    candidates : (G, K, n) ndarray
+        Every pose tried (radians), wrapped and clipped into the limits:
+        candidate ``c`` folds joint ``j = 1 + c // 2``, the other elbow for odd ``c``.
+    chosen : (G,) ndarray of int
+        Which candidate is the answer (-1 where none).
+    """
+
+    found: NDArray[np.bool_]
+    theta: FloatArray
+    end_effector: NDArray[np.complex128]
+    error: FloatArray
+    candidates: FloatArray
+    chosen: NDArray[np.intp]
+
+
+_PLAN: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]] = {}
+
+
+def _plan(m: int) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:
+    """For ``m`` joints: the joint ``j`` of each candidate, its elbow (1 the smaller turn,
+    -1 the other) and ``arange(K)`` (computed once per ``m``, read-only)."""
+    if m not in _PLAN:
+        joint = np.repeat(np.arange(1, m), 2)
+        plan = (joint, np.tile([1.0, -1.0], m - 1), np.arange(joint.size))
+        for a in plan:
+            a.setflags(write=False)
+        _PLAN[m] = plan
+    return _PLAN[m]
+
+
+def _none(g: int, m: int, candidates: FloatArray | None = None) -> Direct:
+    return Direct(np.zeros(g, dtype=bool), np.full((g, m), np.nan), np.full(g, complex("nan")),
+                  np.full(g, np.inf), np.empty((g, 0, m)) if candidates is None else candidates,
+                  np.full(g, -1))
+
+
+def _two_joints(spec: FilterSpec, start: FloatArray, aims: NDArray[np.complex128],
+                k: int) -> tuple[NDArray[np.bool_], FloatArray]:
+    """Fold steps ``(G K, n)`` with two joints (:func:`~pfik.ik.proposals.fold.fold_steps`),
+    for starts where no single joint reaches the target's distance (a target near the base)."""
+    g, m = start.shape
+    theta = np.repeat(start, k, axis=0)
+    kin = forward_kinematics(theta, spec.chain.lengths, spec.base)
+    group = None if g == 1 else np.repeat(np.arange(g), k)
+    view = view_of(theta, kin, spec.base, np.repeat(aims, k), spec.reach, group)
+    u_joint = np.tile(np.repeat((np.arange(m - 1) + 0.5) / (m - 1), 2), g)
+    u_elbow = np.tile([0.5 * (1.0 + OTHER_ELBOW), 0.5 * OTHER_ELBOW], g * (m - 1))
+    ok, steps = fold_steps(view, np.arange(g * k), u_joint, u_elbow)
+    return ok, steps + theta
+
+
+def _fold_one(start: FloatArray, joints: list[complex], aim: complex, base: complex,
+              joint: NDArray[np.intp], cols: NDArray[np.intp]
+              ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray] | None:
+    """The ``K`` one-joint folds ``(1, K, n)`` of one start (``joints``: its joint positions),
+    where they fold ``(1, K)`` and their squared joint-space steps ``(1, K)`` (radians^2);
+    ``None`` when no joint can fold."""
+    x, to_target = joints[-1] - base, aim - base
+    d2 = to_target.real**2 + to_target.imag**2
+    deltas, swings, oks, dists = [], [], [], []
+    for j in range(1, len(joints) - 1):
+        v = joints[-1] - joints[j]
+        for other in (1.0, -1.0):
+            delta, ok, after = turn_to_one(x, v, d2, other)
+            turn = to_target * after.conjugate()
+            swing = math.atan2(turn.imag, turn.real)
+            wrapped = (delta + math.pi) % _TWO_PI - math.pi
+            deltas.append(delta)
+            swings.append(swing)
+            oks.append(ok)
+            dists.append(wrapped * wrapped + swing * swing)
+    if not any(oks):
+        return None
+    cand = np.repeat(start, joint.size, axis=0)
+    cand[cols, joint] += deltas
+    cand[:, 0] += swings
+    return cand[None], np.array([oks]), np.array([dists])
+
+
+def _fold_many(start: FloatArray, joints: NDArray[np.complex128], aims: NDArray[np.complex128],
+               base: complex, joint: NDArray[np.intp], elbow: FloatArray,
+               cols: NDArray[np.intp]) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """:func:`_fold_one` of ``G`` starts at once, in numpy."""
+    ee0 = joints[:, -1:]
+    to_target = aims[:, None] - base
+    delta, ok, x = turn_to(ee0 - base, ee0 - joints[:, joint],
+                           to_target.real**2 + to_target.imag**2, elbow)
+    turn = to_target * x.conj()
+    cand = np.repeat(start[:, None, :], joint.size, axis=1)  # (G, K, n)
+    cand[:, cols, joint] += delta
+    cand[:, :, 0] += np.arctan2(turn.imag, turn.real)
+    return cand, ok
+
+
+def fold_start(
+    spec: FilterSpec,
+    feasibility: Feasibility,
+    start: FloatArray,
+    target: FloatArray,
+    tolerance: float,
+    far: float = 0.2,
+) -> Direct:
+    """Stage 0: the closed-form folds of each start ``(G, n)`` towards its target ``(G, 2)``.
+
+    Only starts farther than ``far * reach`` and than ``tolerance`` from
+    their target are folded (the others get ``found = False``). Draws
+    nothing. See the module docstring.
+    """
+    g, m = start.shape
+    if m < 2:
+        return _none(g, m)
+    joint, elbow, cols = _plan(m)
+    k = joint.size
+    lengths, base = spec.chain.lengths, spec.base
+    joints = forward_kinematics(start, lengths, base).joints
+    reach = max(far * spec.reach, tolerance)
+    dist = None
+    if g == 1:  # one solve: Python scalars for the fold's few numbers
+        aim = complex(target[0, 0], target[0, 1])
+        points = joints[0].tolist()
+        if not abs(aim - points[-1]) > reach:
+            return _none(g, m)
+        aims: complex | NDArray[np.complex128] = aim
+        one = _fold_one(start, points, aim, base, joint, cols)
+        if one is None:
+            cand, ok = _fold_many(start, joints, np.array([aim]), base, joint, elbow, cols)
+        else:
+            cand, ok, dist = one
+    else:
+        aims = target[:, 0] + 1j * target[:, 1]
+        far_clouds = np.abs(aims - joints[:, -1]) > reach
+        if not np.count_nonzero(far_clouds):
+            return _none(g, m)
+        cand, ok = _fold_many(start, joints, aims, base, joint, elbow, cols)
+        ok &= far_clouds[:, None]
+        aims = aims[:, None]
+    if dist is None:
+        # (np.count_nonzero: a fraction of the cost of .any() on these tiny arrays)
+        lost = np.logical_not(np.logical_or.reduce(ok, axis=1))
+        if m > 2 and np.count_nonzero(lost):  # no single joint reaches the target's distance
+            ok2, steps = _two_joints(spec, start[lost], np.broadcast_to(aims, (g, 1))[lost, 0], k)
+            cand[lost], ok[lost] = steps.reshape(-1, k, m), ok2.reshape(-1, k)
+    cand = project(cand, spec)
+    ee = forward_kinematics(cand, lengths, base).joints[..., -1]
+    err = np.abs(ee - aims)
+    good = err <= tolerance
+    good &= ok
+    if not np.count_nonzero(good):
+        return _none(g, m, cand)
+    if not feasibility.free_space:
+        idx = good.nonzero()
+        passes = feasibility.cheap(cand[idx], forward_kinematics(cand[idx], lengths, base))
+        if feasibility.checker is not None and np.count_nonzero(passes):
+            sub = passes.nonzero()[0]
+            passes[sub] = ~feasibility.collides(cand[idx][sub])
+        good[idx] = passes
+    if dist is None:
+        delta = cand - start[:, None, :]
+        delta += np.pi
+        delta %= _TWO_PI
+        delta -= np.pi
+        delta *= delta
+        dist = np.add.reduce(delta, axis=2)
+    dist[~good] = np.inf
+    chosen = dist.argmin(axis=1)
+    if g == 1:
+        c = int(chosen[0])
+        if not good[0, c]:
+            return _none(g, m, cand)
+        return Direct(good[:, c], cand[:, c], ee[:, c], err[:, c], cand, chosen)
+    rows = np.arange(g)
+    found = good[rows, chosen]
+    return Direct(found, np.where(found[:, None], cand[rows, chosen], np.nan),
+                  np.where(found, ee[rows, chosen], complex("nan")),
+                  np.where(found, err[rows, chosen], np.inf), cand, np.where(found, chosen, -1))
