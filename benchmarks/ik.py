@@ -39,7 +39,9 @@ with robotics-toolbox's ``ik_LM`` + random restarts + a collision check as the
 reference. The paper's filter (``method="paper"``) runs beside pfik's
 (``"pfik"``) in free space and in the slots.
 
-``python benchmarks/ik.py [--quick]`` or ``python benchmarks/run.py ik [--quick]``.
+``python benchmarks/ik.py [--quick] [--parts free,cluttered,planner,slots,batch]`` or
+``python benchmarks/run.py ik [--quick]``. A run of some parts only (``--parts``)
+prints its table and writes nothing: the committed results are of whole runs.
 """
 
 from __future__ import annotations
@@ -525,18 +527,31 @@ def planner_stage(table: Table, m: int) -> None:
               issue_target="25 particles, 5 iterations: about 1 ms or less (planner)")
 
 
-def main(quick: bool = False) -> None:
+PARTS = ("free", "cluttered", "planner", "slots", "batch")
+
+
+def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
     n = 100 if quick else 1000
     n_slow = 30 if quick else 200
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     free_table = Table("ik", "Inverse kinematics: random reachable targets from the zero pose", quick=quick)
-    for name, lengths in CHAINS.items():
-        free_space(free_table, name, Chain(lengths), n, n_slow)
-    for name, lengths in CHAINS.items():
-        cluttered(free_table, name, Chain(lengths), n if name == "3 links" else n // 2, n_slow // 2)
-    planner_stage(free_table, 100 if quick else 500)
-    slots(free_table, 3 if quick else 20)
-    batch(free_table, 1000 if quick else 100_000)
+    if "free" in parts:
+        for name, lengths in CHAINS.items():
+            free_space(free_table, name, Chain(lengths), n, n_slow)
+    if "cluttered" in parts:
+        for name, lengths in CHAINS.items():
+            cluttered(free_table, name, Chain(lengths), n if name == "3 links" else n // 2,
+                      n_slow // 2)
+    if "planner" in parts:
+        planner_stage(free_table, 100 if quick else 500)
+    if "slots" in parts:
+        slots(free_table, 3 if quick else 20)
+    if "batch" in parts:
+        batch(free_table, 1000 if quick else 100_000)
+    if tuple(parts) != PARTS:
+        for row in free_table.rows:
+            print({k: v for k, v in row.items() if v not in ("", None)})
+        return
     load = os.getloadavg()
     free_table.notes += [
         *verdicts(free_table),
@@ -576,5 +591,15 @@ def main(quick: bool = False) -> None:
     free_table.write()
 
 
+def _parts(argv: list[str]) -> tuple[str, ...]:
+    if "--parts" not in argv:
+        return PARTS
+    names = tuple(argv[argv.index("--parts") + 1].split(","))
+    bad = [p for p in names if p not in PARTS]
+    if bad:
+        sys.exit(f"--parts: expected some of {','.join(PARTS)}, got {','.join(bad)}")
+    return names
+
+
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    main(quick="--quick" in sys.argv, parts=_parts(sys.argv))

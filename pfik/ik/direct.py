@@ -46,7 +46,7 @@ from pfik.ik.feasibility import Feasibility
 from pfik.ik.proposals import view_of
 from pfik.ik.proposals.fold import OTHER_ELBOW, fold_steps, turn_to, turn_to_one
 
-__all__ = ["Direct", "fold_start"]
+__all__ = ["BENDS", "Direct", "fold_start"]
 
 _TWO_PI = 2.0 * np.pi
 
@@ -78,6 +78,13 @@ class Direct(NamedTuple):
     candidates: FloatArray
     chosen: NDArray[np.intp]
 
+
+#: Round 2 (when every fold of the start collides): joint 1, and the last
+#: joint, of a copy of the start turned by each of these (radians) before folding.
+BENDS = np.array([-2.0, -1.0, 1.0, 2.0]) * np.pi / 3
+
+#: Candidates checked for collision per call when one start has many (round 2).
+CHECK_CHUNK = 12
 
 _PLAN: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]] = {}
 
@@ -158,6 +165,79 @@ def _fold_many(start: FloatArray, joints: NDArray[np.complex128], aims: NDArray[
     return cand, ok
 
 
+def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand: FloatArray,
+            ok: NDArray[np.bool_], aims: complex | NDArray[np.complex128], tolerance: float,
+            dist: FloatArray | None = None) -> Direct:
+    """Of candidates ``(G, K, n)`` (``ok``: where they fold), the feasible one within
+    ``tolerance`` nearest each start (``dist``: squared joint-space steps, when known)."""
+    g, _, m = cand.shape
+    lengths, base = spec.chain.lengths, spec.base
+    cand = project(cand, spec)
+    ee = forward_kinematics(cand, lengths, base).joints[..., -1]
+    err = np.abs(ee - aims)
+    good = err <= tolerance
+    good &= ok
+    # (np.count_nonzero: a fraction of the cost of .any() on these tiny arrays)
+    if not np.count_nonzero(good):
+        return _none(g, m, cand)
+    if dist is None:
+        delta = cand - start[:, None, :]
+        delta += np.pi
+        delta %= _TWO_PI
+        delta -= np.pi
+        delta *= delta
+        dist = np.add.reduce(delta, axis=2)
+    if not feasibility.free_space:
+        idx = good.nonzero()
+        passes = feasibility.cheap(cand[idx], forward_kinematics(cand[idx], lengths, base))
+        sub = passes.nonzero()[0]
+        if feasibility.checker is not None and sub.size:
+            if g == 1 and sub.size > CHECK_CHUNK:
+                # One start, many candidates (round 2): the nearest first, a chunk
+                # at a time; those after the first free one cannot win.
+                sub = sub[np.argsort(dist[idx][sub], kind="stable")]
+                passes[:] = False
+                for lo in range(0, sub.size, CHECK_CHUNK):
+                    part = sub[lo:lo + CHECK_CHUNK]
+                    passes[part] = ~feasibility.collides(cand[idx][part])
+                    if np.count_nonzero(passes[part]):
+                        break
+            else:
+                passes[sub] = ~feasibility.collides(cand[idx][sub])
+        good[idx] = passes
+    dist[~good] = np.inf
+    chosen = dist.argmin(axis=1)
+    if g == 1:
+        c = int(chosen[0])
+        if not good[0, c]:
+            return _none(g, m, cand)
+        return Direct(good[:, c], cand[:, c], ee[:, c], err[:, c], cand, chosen)
+    rows = np.arange(g)
+    found = good[rows, chosen]
+    return Direct(found, np.where(found[:, None], cand[rows, chosen], np.nan),
+                  np.where(found, ee[rows, chosen], complex("nan")),
+                  np.where(found, err[rows, chosen], np.inf), cand, np.where(found, chosen, -1))
+
+
+def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
+          aims: NDArray[np.complex128], tolerance: float) -> Direct:
+    """Round 2: the folds of bent copies of each start (joint 1 or the last turned by each
+    of ``BENDS``), for starts whose own folds all failed (collided, mostly)."""
+    g, m = start.shape
+    joint, elbow, cols = _plan(m)
+    bend = [1, m - 1] if m > 2 else [1]
+    b = len(bend) * len(BENDS)
+    copies = np.repeat(start, b, axis=0).reshape(g, b, m)
+    for i, j in enumerate(bend):
+        copies[:, i * len(BENDS):(i + 1) * len(BENDS), j] += BENDS
+    copies = copies.reshape(g * b, m)
+    joints = forward_kinematics(copies, spec.chain.lengths, spec.base).joints
+    cand, ok = _fold_many(copies, joints, np.repeat(aims, b), spec.base, joint, elbow, cols)
+    k = joint.size
+    return _answer(spec, feasibility, start, cand.reshape(g, b * k, m), ok.reshape(g, b * k),
+                   aims[:, None], tolerance)
+
+
 def fold_start(
     spec: FilterSpec,
     feasibility: Feasibility,
@@ -186,12 +266,13 @@ def fold_start(
         points = joints[0].tolist()
         if not abs(aim - points[-1]) > reach:
             return _none(g, m)
-        aims: complex | NDArray[np.complex128] = aim
+        aims = np.array([aim])
         one = _fold_one(start, points, aim, base, joint, cols)
         if one is None:
-            cand, ok = _fold_many(start, joints, np.array([aim]), base, joint, elbow, cols)
+            cand, ok = _fold_many(start, joints, aims, base, joint, elbow, cols)
         else:
             cand, ok, dist = one
+        far_clouds = np.ones(1, dtype=bool)
     else:
         aims = target[:, 0] + 1j * target[:, 1]
         far_clouds = np.abs(aims - joints[:, -1]) > reach
@@ -199,43 +280,25 @@ def fold_start(
             return _none(g, m)
         cand, ok = _fold_many(start, joints, aims, base, joint, elbow, cols)
         ok &= far_clouds[:, None]
-        aims = aims[:, None]
     if dist is None:
-        # (np.count_nonzero: a fraction of the cost of .any() on these tiny arrays)
         lost = np.logical_not(np.logical_or.reduce(ok, axis=1))
         if m > 2 and np.count_nonzero(lost):  # no single joint reaches the target's distance
-            ok2, steps = _two_joints(spec, start[lost], np.broadcast_to(aims, (g, 1))[lost, 0], k)
+            ok2, steps = _two_joints(spec, start[lost], aims[lost], k)
             cand[lost], ok[lost] = steps.reshape(-1, k, m), ok2.reshape(-1, k)
-    cand = project(cand, spec)
-    ee = forward_kinematics(cand, lengths, base).joints[..., -1]
-    err = np.abs(ee - aims)
-    good = err <= tolerance
-    good &= ok
-    if not np.count_nonzero(good):
-        return _none(g, m, cand)
-    if not feasibility.free_space:
-        idx = good.nonzero()
-        passes = feasibility.cheap(cand[idx], forward_kinematics(cand[idx], lengths, base))
-        if feasibility.checker is not None and np.count_nonzero(passes):
-            sub = passes.nonzero()[0]
-            passes[sub] = ~feasibility.collides(cand[idx][sub])
-        good[idx] = passes
-    if dist is None:
-        delta = cand - start[:, None, :]
-        delta += np.pi
-        delta %= _TWO_PI
-        delta -= np.pi
-        delta *= delta
-        dist = np.add.reduce(delta, axis=2)
-    dist[~good] = np.inf
-    chosen = dist.argmin(axis=1)
-    if g == 1:
-        c = int(chosen[0])
-        if not good[0, c]:
-            return _none(g, m, cand)
-        return Direct(good[:, c], cand[:, c], ee[:, c], err[:, c], cand, chosen)
-    rows = np.arange(g)
-    found = good[rows, chosen]
-    return Direct(found, np.where(found[:, None], cand[rows, chosen], np.nan),
-                  np.where(found, ee[rows, chosen], complex("nan")),
-                  np.where(found, err[rows, chosen], np.inf), cand, np.where(found, chosen, -1))
+    hit = _answer(spec, feasibility, start, cand, ok, aims[:, None], tolerance, dist)
+    again = far_clouds & ~hit.found
+    if feasibility.checker is None or not np.count_nonzero(again):
+        return hit
+    # Every fold of the start collides: try bent copies of it before any cloud.
+    rows = again.nonzero()[0]
+    more = _bent(spec, feasibility, start[rows], aims[rows], tolerance)
+    cand = np.concatenate((hit.candidates, np.full((g, more.candidates.shape[1], m), np.nan)),
+                          axis=1)
+    cand[rows, k:] = more.candidates
+    found, theta, ee, error, chosen = (hit.found.copy(), hit.theta.copy(),
+                                       hit.end_effector.copy(), hit.error.copy(),
+                                       hit.chosen.copy())
+    found[rows], theta[rows], ee[rows], error[rows] = (more.found, more.theta, more.end_effector,
+                                                       more.error)
+    chosen[rows] = np.where(more.found, more.chosen + k, -1)
+    return Direct(found, theta, ee, error, cand, chosen)

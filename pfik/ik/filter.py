@@ -8,6 +8,8 @@ filter's settings (:class:`~pfik.ik.cloud.FilterSpec`) and its feasibility
 test (:class:`~pfik.ik.feasibility.Feasibility`); :meth:`~ParticleFilterIK.solve`
 is the loop over the pure stage functions of :mod:`pfik.ik.stages`::
 
+    answer = fold_start(...)     # stage 0, "pfik" preset only: the start folded, no draw
+    if answer.found: return it   # (in free space, from a far start: most queries)
     cloud = initialise(...)
     while cloud.best_error > tolerance and iterations < max_iterations:
         cloud = predict(cloud, ...)   # the proposals of pfik.ik.proposals

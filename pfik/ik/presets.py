@@ -20,7 +20,12 @@ The same names are used by :func:`pfik.ik.solve_ik` (``method=``),
     preference for poses near the start; no resampling (the mutation's
     cloning is selection enough with guided particles, and over 600 random
     targets resampling on top of it gave no fewer iterations); a stuck cloud
-    is re-spread after 3 iterations.
+    is re-spread after 3 iterations. Before any cloud, stage 0
+    (``direct``, :mod:`pfik.ik.direct`) folds the start pose itself in
+    closed form when the target is far: in free space that engineering
+    addition, not the particle filter, answers nearly every query from a
+    far start; the cloud works where the folds collide or break a limit,
+    and on near targets (the planner's steps).
 
 Examples
 --------
@@ -60,6 +65,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "swing": True,
         "fold": 0.2,
         "damping": (0.002, 0.2),
+        "direct": True,
     },
 }
 

@@ -8,7 +8,7 @@ changed in place and nothing is remembered between calls. So
 >>> import numpy as np
 >>> import pfik
 >>> from pfik.ik import ParticleFilterIK, stages
->>> pf = ParticleFilterIK(pfik.Chain([1.0, 0.8, 0.6]))
+>>> pf = ParticleFilterIK(pfik.Chain([1.0, 0.8, 0.6]), direct=False)
 >>> spec, fac, target = pf.spec, pf.feasibility, np.array([1.2, 0.9])
 >>> rng = np.random.default_rng(0)
 >>> cloud = stages.initialise(spec, fac, np.zeros((1, 3)), target[None], 1e-6, rng)
@@ -18,7 +18,13 @@ changed in place and nothing is remembered between calls. So
 array([ True])
 
 is exactly what ``pf.solve(target, tolerance=1e-6, rng=0)`` does (its loop,
-:meth:`pfik.ik.ParticleFilterIK.solve`, is these calls).
+:meth:`pfik.ik.ParticleFilterIK.solve`, is these calls). The ``"pfik"``
+preset (``direct`` on) first calls stage 0, :func:`fold_start`, which draws
+nothing, and would have answered this far target by itself:
+
+>>> hit = stages.fold_start(spec, fac, np.zeros((1, 3)), target[None], 1e-6)
+>>> hit.found
+array([ True])
 
 Every stage works on ``G`` clouds at once, one per target (``G = 1`` for
 one solve), so a batch of targets costs a few numpy calls per stage, not a
