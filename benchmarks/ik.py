@@ -204,6 +204,7 @@ def summarise(table: Table, base: dict, times: list[float], errors: list[float],
 
 
 def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> None:
+    """Every solver from the zero pose; they take turns target by target (the machine is shared)."""
     rng = np.random.default_rng(1)
     targets = chain.end_effector(chain.sample(n, rng=rng))
     zero = np.zeros(chain.n_links)
@@ -212,43 +213,35 @@ def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> No
     table.notes.extend(f"{name}: {x}" for x in notes)
     for tol in (1e-5, 1e-3):
         base = dict(scene="free", chain=name, tolerance=tol)
-        pf = ParticleFilterIK(chain)
-        times, cpu, errors, solved, iterations = [], [], [], [], []
+        filters = {"pfik": ParticleFilterIK(chain),
+                   'pfik method="paper"': ParticleFilterIK.from_preset("paper", chain)}
+        keys = [*filters, *others]
+        times: dict[str, list[float]] = {k: [] for k in keys}
+        cpu: dict[str, list[float]] = {k: [] for k in keys}
+        errors: dict[str, list[float]] = {k: [] for k in keys}
+        solved: dict[str, list[bool]] = {k: [] for k in keys}
+        iterations: dict[str, list[int]] = {k: [] for k in filters}
         for i, t in enumerate(targets):
-            c0, t0 = time.thread_time(), time.perf_counter()
-            res = pf.solve(t, initial=zero, tolerance=tol, rng=i)
-            times.append(time.perf_counter() - t0)
-            cpu.append(time.thread_time() - c0)
-            err = float(np.hypot(*(chain.end_effector(res.configuration) - t)))
-            errors.append(err)
-            solved.append(bool(err <= tol))
-            iterations.append(res.iterations)
-        summarise(table, dict(base, solver="pfik"), times, errors, solved,
-                  TARGETS[name] if tol == 1e-5 else "", cpu, iterations)
-        paper = ParticleFilterIK.from_preset("paper", chain)
-        times, cpu, errors, solved, iterations = [], [], [], [], []
-        for i, t in enumerate(targets[:n_slow]):
-            c0, t0 = time.thread_time(), time.perf_counter()
-            res = paper.solve(t, initial=zero, tolerance=tol, rng=i)
-            times.append(time.perf_counter() - t0)
-            cpu.append(time.thread_time() - c0)
-            errors.append(res.error)
-            solved.append(res.success)
-            iterations.append(res.iterations)
-        summarise(table, dict(base, solver='pfik method="paper"'), times, errors, solved,
-                  "", cpu, iterations)
-        for peer, solve in others.items():
-            subset = targets[:n_slow] if peer == "ikpy" else targets
-            times, cpu, errors, solved = [], [], [], []
-            for t in subset:
+            for key in keys:
+                if key in ('pfik method="paper"', "ikpy") and i >= n_slow:
+                    continue  # slow: the first n_slow targets
                 c0, t0 = time.thread_time(), time.perf_counter()
-                q = solve(t, zero, tol)
-                times.append(time.perf_counter() - t0)
-                cpu.append(time.thread_time() - c0)
+                if key in filters:
+                    res = filters[key].solve(t, initial=zero, tolerance=tol, rng=i)
+                    q = res.configuration
+                else:
+                    q = others[key](t, zero, tol)
+                times[key].append(time.perf_counter() - t0)
+                cpu[key].append(time.thread_time() - c0)
                 err = float(np.hypot(*(chain.end_effector(q) - t)))
-                errors.append(err)
-                solved.append(bool(err <= tol))
-            summarise(table, dict(base, solver=peer), times, errors, solved, cpu=cpu)
+                errors[key].append(err)
+                solved[key].append(bool(err <= tol))
+                if key in filters:
+                    iterations[key].append(res.iterations)
+        for key in keys:
+            target = TARGETS[name] if key == "pfik" and tol == 1e-5 else ""
+            summarise(table, dict(base, solver=key), times[key], errors[key], solved[key],
+                      target, cpu[key], iterations.get(key))
 
 
 class _Counted:

@@ -144,7 +144,7 @@ def _fold_one(start: FloatArray, joints: list[complex], aim: complex, base: comp
             dists.append(wrapped * wrapped + swing * swing)
     if not any(oks):
         return None
-    cand = np.repeat(start, joint.size, axis=0)
+    cand = start.repeat(joint.size, axis=0)
     cand[cols, joint] += deltas
     cand[:, 0] += swings
     return cand[None], np.array([oks]), np.array([dists])
@@ -272,7 +272,7 @@ def fold_start(
             cand, ok = _fold_many(start, joints, aims, base, joint, elbow, cols)
         else:
             cand, ok, dist = one
-        far_clouds = np.ones(1, dtype=bool)
+        far_clouds = None
     else:
         aims = target[:, 0] + 1j * target[:, 1]
         far_clouds = np.abs(aims - joints[:, -1]) > reach
@@ -286,8 +286,10 @@ def fold_start(
             ok2, steps = _two_joints(spec, start[lost], aims[lost], k)
             cand[lost], ok[lost] = steps.reshape(-1, k, m), ok2.reshape(-1, k)
     hit = _answer(spec, feasibility, start, cand, ok, aims[:, None], tolerance, dist)
-    again = far_clouds & ~hit.found
-    if feasibility.checker is None or not np.count_nonzero(again):
+    if feasibility.checker is None:
+        return hit
+    again = ~hit.found if far_clouds is None else far_clouds & ~hit.found
+    if not np.count_nonzero(again):
         return hit
     # Every fold of the start collides: try bent copies of it before any cloud.
     rows = again.nonzero()[0]

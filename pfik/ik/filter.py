@@ -55,7 +55,14 @@ from pfik.ik.feasibility import Checker, Feasibility
 from pfik.ik.presets import compose, preset_options
 from pfik.ik.proposals import Fold, Proposal
 from pfik.ik.resampling import check_scheme
-from pfik.ik.result import IKResult, IterationRecord, Outcome, direct_record, iteration_record
+from pfik.ik.result import (
+    IKResult,
+    IterationRecord,
+    Outcome,
+    direct_record,
+    direct_result,
+    iteration_record,
+)
 from pfik.ik.stepping import Stepping
 
 __all__ = ["ParticleFilterIK", "as_vector", "check_limits"]
@@ -319,7 +326,16 @@ class ParticleFilterIK(Stepping):
         if not (rng is None or isinstance(rng, np.random.Generator)
                 or (is_integer(rng) and rng >= 0)):
             as_generator(rng)  # its error; a generator is made only when a cloud needs it (run)
-        out = self.run(tgt[None], theta0[None], tolerance, max_iterations, rng, records, deadline)
+        aims, starts = tgt[None], theta0[None]
+        if self.spec.direct is not None and max_iterations > 0:  # stage 0 (run() for one target)
+            hit = stages.fold_start(self.spec, self.feasibility, starts, aims, tolerance,
+                                    self.spec.direct)
+            if hit.found[0]:
+                if records is not None:
+                    records.append(direct_record(hit, tgt, self.feasibility, self.spec))
+                return direct_result(hit, tgt, time.perf_counter() - t0, records)
+        out = self.iterate(aims, starts, tolerance, max_iterations, as_generator(rng), records,
+                           deadline)
         result = self.result_of(out, 0, tgt, tolerance, time.perf_counter() - t0, records)
         if (deadline is not None and not result.success and result.iterations < max_iterations
                 and time.perf_counter() > deadline):
@@ -350,14 +366,14 @@ class ParticleFilterIK(Stepping):
                                 records, deadline)
         hit = stages.fold_start(self.spec, self.feasibility, starts, targets, tolerance,
                                 self.spec.direct)
-        if not hit.found.any():
+        if not np.count_nonzero(hit.found):  # (cheaper than .any() on one flag)
             return self.iterate(targets, starts, tolerance, max_iterations, as_generator(rng),
                                 records, deadline)
         if records is not None:
             records.append(direct_record(hit, targets[0], self.feasibility, self.spec))
         out = Outcome.answered_by(hit, self.spec.n_particles)
-        rest = (~hit.found).nonzero()[0]
-        if rest.size:
+        rest = (~hit.found).nonzero()[0] if len(hit.found) > 1 else ()
+        if len(rest):
             out.put(rest, self.iterate(targets[rest], starts[rest], tolerance, max_iterations,
                                        as_generator(rng), records, deadline))
         return out

@@ -33,6 +33,7 @@ __all__ = [
     "IterationRecord",
     "Outcome",
     "direct_record",
+    "direct_result",
     "iteration_record",
 ]
 
@@ -291,6 +292,18 @@ class Outcome:
         self.best_end_effector[rows] = cloud.best_end_effector
         self.particles[rows] = cloud.particles
         self.weights[rows] = cloud.weights
+
+
+def direct_result(hit: Direct, target: FloatArray, elapsed: float,
+                  records: list[IterationRecord] | None = None) -> IKResult:
+    """The :class:`IKResult` of a solve that stage 0 answered (``hit.found[0]``): no cloud,
+    so ``particles`` is the one pose and ``weights`` is ``[1]``."""
+    best = stages.wrap_exact(hit.theta[0])
+    ee = hit.end_effector[0]
+    return IKResult(configuration=best, end_effector=np.array([ee.real, ee.imag]),
+                    error=float(hit.error[0]), iterations=0, success=True, reason=None,
+                    elapsed=elapsed, target=target, history=records, particles=best[None].copy(),
+                    weights=np.ones(1))
 
 
 def direct_record(hit: Direct, target: FloatArray, feasibility: Any,
