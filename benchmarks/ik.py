@@ -555,11 +555,15 @@ def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
         f"2-core machine with other jobs running (load average {load[0]:.1f} / {load[1]:.1f} / "
         f"{load[2]:.1f} over 1 / 5 / 15 min at the end of the run): compare solvers by their "
         "ratio, e.g. to the numpy DLS reference, measured at 0.12 ms on an idle machine "
-        "(GUIDE section 2); the free-space verdicts use the CPU time",
-        "pfik's free-space solves: from the zero pose, far guided particles fold one joint to "
-        "the target's distance and swing onto it (fold=0.2), so most targets are reached in one "
-        "iteration (mean_iterations); no resampling by default (ess_threshold=None picks 0 at "
-        "guided=0.75)",
+        "(GUIDE section 2); the free-space verdicts use the CPU time, and in free space too "
+        "the solvers take turns target by target, so that a burst of other jobs hits them alike",
+        "pfik's solves from the zero pose: stage 0 of the \"pfik\" preset (pfik.ik.direct) "
+        "folds the start pose itself in closed form, every joint and both elbows (and, when all "
+        "of those collide, bent copies of it), before any particle cloud; it answers nearly "
+        "every query, in free space and in the clutter (mean_iterations close to 0: the "
+        "particle filter is not what answers these); the cloud's guided particles fold and "
+        "swing the same way where stage 0 fails; no resampling by default (ess_threshold=None "
+        "picks 0 at guided=0.75)",
         'pfik method="paper": the paper\'s filter (random walk of width 0.03 rad, filterpy '
         "systematic resampling below ESS N/2, mutation), on the first n_slow targets, 50 "
         "iterations at most: it shows what the random walk alone does from the zero pose",

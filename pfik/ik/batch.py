@@ -24,7 +24,8 @@ from numpy.typing import ArrayLike
 
 from pfik._random import RNGLike, as_generator
 from pfik._validate import as_finite_array
-from pfik.ik.filter import ParticleFilterIK, as_vector, check_limits
+from pfik.ik.filter import ParticleFilterIK
+from pfik.ik.options import as_vector, check_limits
 from pfik.ik.result import REASON_CODES, BatchResult, IterationRecord
 from pfik.ik.stages import wrap_exact
 

@@ -9,17 +9,26 @@ this stage does that to the start pose alone, once for every joint
 own maths and no random draw. The candidates within ``tolerance`` that pass
 ``fac()`` (joint limits, ``B``, one call of the collision checker for all of
 them) are answers; the one nearest the start in joint space wins, as in the
-weights stage (:func:`pfik.ik.best.remember_best`). A query it answers ends
-here, with ``iterations = 0``, and no particle cloud is ever built; the
-others go on to :func:`pfik.ik.stages.initialise` with the same ``rng``,
-untouched, so the rest of the solve is exactly the filter's.
+weights stage (:func:`pfik.ik.best.remember_best`). When every one of them
+collides (a checker is given), a second round folds bent copies of the start
+(joint 1, and the last joint, turned by each of :data:`BENDS`), the nearest
+candidates checked first, :data:`CHECK_CHUNK` per checker call. A query it
+answers ends here, with ``iterations = 0``, and no particle cloud is ever
+built; the others go on to :func:`pfik.ik.stages.initialise` with the same
+``rng``, untouched, so the rest of the solve is exactly the filter's.
 
-Honest accounting: in free space, from the zero pose of ``benchmarks/ik.py``,
-this closed-form stage -- not the particle filter -- answers nearly every
-query (``mean_iterations`` there is close to 0). The cloud does the work
-when every fold collides or breaks a limit, and for near targets (the
-planner's steps, ``reach / 24`` apart, never use this stage). The paper's
-preset has no such stage (``direct=False``).
+For one start the fold's few numbers are computed in Python scalars
+(:func:`~pfik.ik.proposals.fold.turn_to_one`, the law of cosines of
+:func:`~pfik.ik.proposals.fold.turn_to` term for term): on a handful of
+numbers numpy's overhead per call, not the arithmetic, would be the cost.
+Forward kinematics stays :func:`pfik.chain.forward_kinematics`.
+
+Honest accounting: from the zero pose of ``benchmarks/ik.py`` this
+closed-form stage -- not the particle filter -- answers nearly every query,
+in free space and in its cluttered scene alike (``mean_iterations`` there is
+close to 0). The cloud does the work when every fold collides or breaks a
+limit, and for near targets: the planner's steps (``reach / 24`` apart) never
+use this stage. The paper's preset has no such stage (``direct=False``).
 
 Examples
 --------

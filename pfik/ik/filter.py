@@ -20,12 +20,9 @@ is the loop over the pure stage functions of :mod:`pfik.ik.stages`::
 
 Nothing carries from one solve to the next, so one filter may serve many
 threads at once (given a checker that may, such as pfik's own: see
-:class:`pfik.collision.CollisionChecker`). The methods
-:meth:`~ParticleFilterIK.initialise`, :meth:`~ParticleFilterIK.predict`,
-:meth:`~ParticleFilterIK.update`, :meth:`~ParticleFilterIK.resample`,
-:meth:`~ParticleFilterIK.mutate` and :meth:`~ParticleFilterIK.estimate`
-step the same stages one at a time on a cloud the filter keeps for
-inspection (``particles``, ``weights``, ...), like a filterpy filter.
+:class:`pfik.collision.CollisionChecker`). The methods of
+:class:`~pfik.ik.stepping.Stepping` (``initialise``, ``direct``, ``predict``,
+``update``, ...) step the same stages one at a time, like a filterpy filter.
 
 References
 ----------
@@ -38,7 +35,6 @@ R. Labbe, *FilterPy* (``filterpy.monte_carlo`` resampling).
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -47,14 +43,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pfik._random import RNGLike, as_generator
-from pfik._validate import as_finite_array, as_number, is_integer
+from pfik._validate import is_integer
 from pfik.chain import Chain
 from pfik.ik import stages
-from pfik.ik.cloud import MAX_PARTICLES, Cloud, FilterSpec, FloatArray
+from pfik.ik.cloud import Cloud, FloatArray
 from pfik.ik.feasibility import Checker, Feasibility
-from pfik.ik.presets import compose, preset_options
-from pfik.ik.proposals import Fold, Proposal
-from pfik.ik.resampling import check_scheme
+from pfik.ik.options import as_vector, check_limits, filter_spec, fraction
+from pfik.ik.presets import preset_options
+from pfik.ik.proposals import Proposal
 from pfik.ik.result import (
     IKResult,
     IterationRecord,
@@ -66,27 +62,6 @@ from pfik.ik.result import (
 from pfik.ik.stepping import Stepping
 
 __all__ = ["ParticleFilterIK", "as_vector", "check_limits"]
-
-
-def as_vector(value: ArrayLike, name: str, n: int) -> FloatArray:
-    """``value`` as a new finite float array of shape ``(n,)``, or ``ValueError`` naming it.
-
-    A float array of the right shape (what the planner and the benchmarks
-    pass, thousands of times) skips the general validation: a finite dot
-    product means finite entries (an overflow takes the general way).
-    """
-    if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
-        arr = value.copy()
-        if math.isfinite(arr.dot(arr)):
-            return arr
-    return as_finite_array(value, name, (n,))
-
-
-def _fraction(name: str, value: float) -> float:
-    number = float(value)
-    if not (np.isfinite(number) and 0.0 <= number <= 1.0):
-        raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
-    return number
 
 
 class ParticleFilterIK(Stepping):
@@ -184,46 +159,11 @@ class ParticleFilterIK(Stepping):
         proposals: Sequence[tuple[float, Proposal]] | None = None,
         direct: bool | None = None,
     ) -> None:
-        if not isinstance(chain, Chain):
-            raise ValueError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
-        if not is_integer(n_particles) or n_particles < 1:
-            raise ValueError(f"n_particles: expected an integer >= 1, got {n_particles!r}")
-        if n_particles > MAX_PARTICLES:
-            raise ValueError(f"n_particles: expected at most {MAX_PARTICLES} (a larger cloud would not "
-                             f"fit in memory), got {n_particles!r}")
-        sigma = as_number(sigma, "sigma", "a finite width > 0 in radians")
-        if not sigma > 0:
-            raise ValueError(f"sigma: expected a finite width > 0 in radians, got {sigma!r}")
-        check_scheme(resampling)
-        guided = _fraction("guided", guided)
-        if ess_threshold is None:
-            ess_threshold = 0.0 if guided >= 0.75 else 0.5
-        ess_threshold = _fraction("ess_threshold", ess_threshold)
-        if start_scale != np.inf:  # inf switches the preference off
-            start_scale = as_number(start_scale, "start_scale", "a distance > 0 in radians")
-        if not start_scale > 0:
-            raise ValueError(f"start_scale: expected a distance > 0 in radians, got {start_scale!r}")
-        if patience is not None and (not is_integer(patience) or patience < 1):
-            raise ValueError(f"patience: expected an integer >= 1 or None, got {patience!r}")
-        if direct is None:
-            direct = proposals is None and fold is not None and bool(swing) and guided > 0
-        elif not isinstance(direct, bool | np.bool_):
-            raise ValueError(f"direct: expected True, False or None, got {direct!r}")
-        if proposals is None:
-            proposals = compose(sigma, guided, adaptive, damping, swing, fold)
-        proposals = tuple((float(f), p) for f, p in proposals)
-        total = sum(f for f, _ in proposals)
-        if not proposals or any(not f > 0 for f, _ in proposals) or abs(total - 1.0) > 1e-9:
-            raise ValueError(
-                f"proposals: expected (fraction, proposal) pairs with fractions > 0 summing "
-                f"to 1, got fractions {[f for f, _ in proposals]}"
-            )
-        self.spec = FilterSpec(
-            chain=chain, n_particles=int(n_particles), sigma=sigma, proposals=proposals,
-            resampling=resampling, ess_threshold=ess_threshold, start_scale=start_scale,
-            patience=None if patience is None else int(patience),
-            direct=(Fold().far if fold is None else float(fold)) if direct else None,
-        )
+        self.spec = filter_spec(
+            chain, n_particles=n_particles, sigma=sigma, resampling=resampling,
+            ess_threshold=ess_threshold, guided=guided, adaptive=adaptive,
+            start_scale=start_scale, damping=damping, patience=patience, swing=swing,
+            fold=fold, proposals=proposals, direct=direct)
         self.feasibility = Feasibility(chain, checker, bounds, obstacles, self_collision)
         # The stepping methods' cloud (never read by solve()).
         self.cloud: Cloud | None = None
@@ -259,7 +199,7 @@ class ParticleFilterIK(Stepping):
 
     @ess_threshold.setter
     def ess_threshold(self, value: float) -> None:
-        self.spec = dataclasses.replace(self.spec, ess_threshold=_fraction("ess_threshold", value))
+        self.spec = dataclasses.replace(self.spec, ess_threshold=fraction("ess_threshold", value))
 
     def __repr__(self) -> str:
         kinds = ", ".join(f"{f:g} {type(p).__name__}" for f, p in self.spec.proposals)
@@ -463,13 +403,3 @@ class ParticleFilterIK(Stepping):
         if out.best_error[i] <= tolerance:
             return None
         return self.feasibility.unreachable_reason(target, tolerance)
-
-
-def check_limits(tolerance: float, max_iterations: int) -> tuple[float, int]:
-    tol = as_number(tolerance, "tolerance", "a distance > 0 in scene units")
-    if not (math.isfinite(tol) and tol > 0):
-        raise ValueError(f"tolerance: expected a distance > 0 in scene units, got {tolerance!r}")
-    if not is_integer(max_iterations) or max_iterations < 0:
-        raise ValueError(f"max_iterations: expected an integer >= 0, got {max_iterations!r}")
-    return tol, int(max_iterations)
-

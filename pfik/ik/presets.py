@@ -22,10 +22,11 @@ The same names are used by :func:`pfik.ik.solve_ik` (``method=``),
     targets resampling on top of it gave no fewer iterations); a stuck cloud
     is re-spread after 3 iterations. Before any cloud, stage 0
     (``direct``, :mod:`pfik.ik.direct`) folds the start pose itself in
-    closed form when the target is far: in free space that engineering
-    addition, not the particle filter, answers nearly every query from a
-    far start; the cloud works where the folds collide or break a limit,
-    and on near targets (the planner's steps).
+    closed form when the target is far (and, if all of those collide, bent
+    copies of it): from a far start that engineering addition, not the
+    particle filter, answers nearly every query, in free space and in
+    ``benchmarks/ik.py``'s clutter; the cloud works where the folds collide
+    or break a limit, and on near targets (the planner's steps).
 
 Examples
 --------

@@ -13,7 +13,7 @@ Examples
 >>> import pfik
 >>> from pfik.ik import solve_ik
 >>> arm = pfik.Chain([1.0, 0.8, 0.6])
->>> res = solve_ik(arm, (1.2, 0.9), rng=0, history=True)
+>>> res = solve_ik(arm, (1.2, 0.9), rng=0, history=True, direct=False)  # the cloud, not stage 0
 >>> fig, ax = plt.subplots()
 >>> artists = draw_cloud(ax, arm, res.history[1].particles, res.history[1].weights)
 >>> len(artists) > 0
