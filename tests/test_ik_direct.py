@@ -30,6 +30,7 @@ def test_which_filters_have_stage_0():
     assert ParticleFilterIK(ARM).spec.direct == 0.2  # the constructor's defaults are "pfik"'s
     assert ParticleFilterIK(ARM, fold=None).spec.direct is None
     assert ParticleFilterIK(ARM, fold=0.3).spec.direct == 0.3
+    assert ParticleFilterIK.from_preset("pfik", ARM, fold=None).spec.direct is None
     walk = [(1.0, RandomWalk(0.03))]
     assert ParticleFilterIK(ARM, proposals=walk).spec.direct is None  # explicit proposals: off
     assert ParticleFilterIK(ARM, proposals=walk, direct=True).spec.direct == 0.2

@@ -267,7 +267,8 @@ class ParticleFilterIK(Stepping):
                 or (is_integer(rng) and rng >= 0)):
             as_generator(rng)  # its error; a generator is made only when a cloud needs it (run)
         aims, starts = tgt[None], theta0[None]
-        if self.spec.direct is not None and max_iterations > 0:  # stage 0 (run() for one target)
+        if self.spec.direct is not None and max_iterations > 0 and (
+                deadline is None or time.perf_counter() <= deadline):  # stage 0, as in run()
             hit = stages.fold_start(self.spec, self.feasibility, starts, aims, tolerance,
                                     self.spec.direct)
             if hit.found[0]:
@@ -301,7 +302,8 @@ class ParticleFilterIK(Stepping):
         ``rng`` becomes a generator only then. ``records`` (``G = 1`` only)
         collects an :class:`IterationRecord` per iteration.
         """
-        if self.spec.direct is None or max_iterations == 0:
+        if self.spec.direct is None or max_iterations == 0 or (
+                deadline is not None and time.perf_counter() > deadline):
             return self.iterate(targets, starts, tolerance, max_iterations, as_generator(rng),
                                 records, deadline)
         hit = stages.fold_start(self.spec, self.feasibility, starts, targets, tolerance,

@@ -21,7 +21,7 @@ The same names are used by :func:`pfik.ik.solve_ik` (``method=``),
     cloning is selection enough with guided particles, and over 600 random
     targets resampling on top of it gave no fewer iterations); a stuck cloud
     is re-spread after 3 iterations. Before any cloud, stage 0
-    (``direct``, :mod:`pfik.ik.direct`) folds the start pose itself in
+    (``direct``, on with the fold, :mod:`pfik.ik.direct`) folds the start pose itself in
     closed form when the target is far (and, if all of those collide, bent
     copies of it): from a far start that engineering addition, not the
     particle filter, answers nearly every query, in free space and in
@@ -66,7 +66,6 @@ PRESETS: dict[str, dict[str, Any]] = {
         "swing": True,
         "fold": 0.2,
         "damping": (0.002, 0.2),
-        "direct": True,
     },
 }
 

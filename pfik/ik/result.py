@@ -276,13 +276,9 @@ class Outcome:
 
     def put(self, rows: NDArray[np.intp], other: Outcome) -> None:
         """Rows ``rows`` from ``other``, the outcome of those targets' clouds."""
-        self.best[rows] = other.best
-        self.has_best[rows] = other.has_best
-        self.best_error[rows] = other.best_error
-        self.best_end_effector[rows] = other.best_end_effector
-        self.iterations[rows] = other.iterations
-        self.particles[rows] = other.particles
-        self.weights[rows] = other.weights
+        for name in ("best", "has_best", "best_error", "best_end_effector", "iterations",
+                     "particles", "weights"):
+            getattr(self, name)[rows] = getattr(other, name)
 
     def store(self, rows: NDArray[np.intp], cloud: Cloud) -> None:
         """Keep the bests of ``cloud`` (one per row of ``rows``) and the cloud itself."""
