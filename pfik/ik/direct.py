@@ -90,7 +90,7 @@ class Direct(NamedTuple):
 
 #: Round 2 (when every fold of the start collides): joint 1, and the last
 #: joint, of a copy of the start turned by each of these (radians) before folding.
-BENDS = np.array([-2.0, -1.0, 1.0, 2.0]) * np.pi / 3
+BENDS = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0]) * np.pi / 4
 
 #: Candidates checked for collision per call when one start has many (round 2).
 CHECK_CHUNK = 12
@@ -241,8 +241,13 @@ def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
         copies[:, i * len(BENDS):(i + 1) * len(BENDS), j] += BENDS
     copies = copies.reshape(g * b, m)
     joints = forward_kinematics(copies, spec.chain.lengths, spec.base).joints
-    cand, ok = _fold_many(copies, joints, np.repeat(aims, b), spec.base, joint, elbow, cols)
+    aim = np.repeat(aims, b)
+    cand, ok = _fold_many(copies, joints, aim, spec.base, joint, elbow, cols)
     k = joint.size
+    lost = np.logical_not(np.logical_or.reduce(ok, axis=1))
+    if m > 2 and np.count_nonzero(lost):  # a target near the base: two joints
+        ok2, steps = _two_joints(spec, copies[lost], aim[lost], k)
+        cand[lost], ok[lost] = steps.reshape(-1, k, m), ok2.reshape(-1, k)
     return _answer(spec, feasibility, start, cand.reshape(g, b * k, m), ok.reshape(g, b * k),
                    aims[:, None], tolerance)
 
