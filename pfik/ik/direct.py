@@ -5,12 +5,13 @@ target (:mod:`pfik.ik.proposals.fold`): turn one joint so that the
 end-effector is as far from the base as the target, then swing the base onto
 it. From a start farther than ``far * reach`` from its target (scene units),
 this stage does that to the start pose alone, once for every joint
-``j = 1 .. n-1`` and both elbows (``2 (n - 1)`` candidates), with the fold's
-own maths and no random draw. The candidates within ``tolerance`` that pass
+``j = 1 .. n-1`` and both elbows (``2 (n - 1)`` candidates; two joints at
+once for a target nearer the base than any one joint can fold), with the
+fold's own maths and no random draw. The candidates within ``tolerance`` that pass
 ``fac()`` (joint limits, ``B``, one call of the collision checker for all of
 them) are answers; the one nearest the start in joint space wins, as in the
-weights stage (:func:`pfik.ik.best.remember_best`). When every one of them
-collides (a checker is given), a second round folds bent copies of the start
+weights stage (:func:`pfik.ik.best.remember_best`). When none of them is
+feasible and a checker is given, a second round folds bent copies of the start
 (joint 1, and the last joint, turned by each of :data:`BENDS`), the nearest
 candidates checked first, :data:`CHECK_CHUNK` per checker call. A query it
 answers ends here, with ``iterations = 0``, and no particle cloud is ever
@@ -28,7 +29,7 @@ closed-form stage -- not the particle filter -- answers nearly every query,
 in free space and in its cluttered scene alike (``mean_iterations`` there is
 close to 0). The cloud does the work when every fold collides or breaks a
 limit, and for near targets: the planner's steps (``reach / 24`` apart) never
-use this stage. The paper's preset has no such stage (``direct=False``).
+use this stage. The paper's preset has no such stage (its ``spec.direct`` is None).
 
 Examples
 --------
