@@ -39,7 +39,9 @@ with robotics-toolbox's ``ik_LM`` + random restarts + a collision check as the
 reference. The paper's filter (``method="paper"``) runs beside pfik's
 (``"pfik"``) in free space and in the slots.
 
-``python benchmarks/ik.py [--quick]`` or ``python benchmarks/run.py ik [--quick]``.
+``python benchmarks/ik.py [--quick] [--parts free,cluttered,planner,slots,batch]`` or
+``python benchmarks/run.py ik [--quick]``. A run of some parts only (``--parts``)
+prints its table and writes nothing: the committed results are of whole runs.
 """
 
 from __future__ import annotations
@@ -202,6 +204,7 @@ def summarise(table: Table, base: dict, times: list[float], errors: list[float],
 
 
 def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> None:
+    """Every solver from the zero pose; they take turns target by target (the machine is shared)."""
     rng = np.random.default_rng(1)
     targets = chain.end_effector(chain.sample(n, rng=rng))
     zero = np.zeros(chain.n_links)
@@ -210,43 +213,35 @@ def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> No
     table.notes.extend(f"{name}: {x}" for x in notes)
     for tol in (1e-5, 1e-3):
         base = dict(scene="free", chain=name, tolerance=tol)
-        pf = ParticleFilterIK(chain)
-        times, cpu, errors, solved, iterations = [], [], [], [], []
+        filters = {"pfik": ParticleFilterIK(chain),
+                   'pfik method="paper"': ParticleFilterIK.from_preset("paper", chain)}
+        keys = [*filters, *others]
+        times: dict[str, list[float]] = {k: [] for k in keys}
+        cpu: dict[str, list[float]] = {k: [] for k in keys}
+        errors: dict[str, list[float]] = {k: [] for k in keys}
+        solved: dict[str, list[bool]] = {k: [] for k in keys}
+        iterations: dict[str, list[int]] = {k: [] for k in filters}
         for i, t in enumerate(targets):
-            c0, t0 = time.thread_time(), time.perf_counter()
-            res = pf.solve(t, initial=zero, tolerance=tol, rng=i)
-            times.append(time.perf_counter() - t0)
-            cpu.append(time.thread_time() - c0)
-            err = float(np.hypot(*(chain.end_effector(res.configuration) - t)))
-            errors.append(err)
-            solved.append(bool(err <= tol))
-            iterations.append(res.iterations)
-        summarise(table, dict(base, solver="pfik"), times, errors, solved,
-                  TARGETS[name] if tol == 1e-5 else "", cpu, iterations)
-        paper = ParticleFilterIK.from_preset("paper", chain)
-        times, cpu, errors, solved, iterations = [], [], [], [], []
-        for i, t in enumerate(targets[:n_slow]):
-            c0, t0 = time.thread_time(), time.perf_counter()
-            res = paper.solve(t, initial=zero, tolerance=tol, rng=i)
-            times.append(time.perf_counter() - t0)
-            cpu.append(time.thread_time() - c0)
-            errors.append(res.error)
-            solved.append(res.success)
-            iterations.append(res.iterations)
-        summarise(table, dict(base, solver='pfik method="paper"'), times, errors, solved,
-                  "", cpu, iterations)
-        for peer, solve in others.items():
-            subset = targets[:n_slow] if peer == "ikpy" else targets
-            times, cpu, errors, solved = [], [], [], []
-            for t in subset:
+            for key in keys:
+                if key in ('pfik method="paper"', "ikpy") and i >= n_slow:
+                    continue  # slow: the first n_slow targets
                 c0, t0 = time.thread_time(), time.perf_counter()
-                q = solve(t, zero, tol)
-                times.append(time.perf_counter() - t0)
-                cpu.append(time.thread_time() - c0)
+                if key in filters:
+                    res = filters[key].solve(t, initial=zero, tolerance=tol, rng=i)
+                    q = res.configuration
+                else:
+                    q = others[key](t, zero, tol)
+                times[key].append(time.perf_counter() - t0)
+                cpu[key].append(time.thread_time() - c0)
                 err = float(np.hypot(*(chain.end_effector(q) - t)))
-                errors.append(err)
-                solved.append(bool(err <= tol))
-            summarise(table, dict(base, solver=peer), times, errors, solved, cpu=cpu)
+                errors[key].append(err)
+                solved[key].append(bool(err <= tol))
+                if key in filters:
+                    iterations[key].append(res.iterations)
+        for key in keys:
+            target = TARGETS[name] if key == "pfik" and tol == 1e-5 else ""
+            summarise(table, dict(base, solver=key), times[key], errors[key], solved[key],
+                      target, cpu[key], iterations.get(key))
 
 
 class _Counted:
@@ -525,18 +520,31 @@ def planner_stage(table: Table, m: int) -> None:
               issue_target="25 particles, 5 iterations: about 1 ms or less (planner)")
 
 
-def main(quick: bool = False) -> None:
+PARTS = ("free", "cluttered", "planner", "slots", "batch")
+
+
+def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
     n = 100 if quick else 1000
     n_slow = 30 if quick else 200
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     free_table = Table("ik", "Inverse kinematics: random reachable targets from the zero pose", quick=quick)
-    for name, lengths in CHAINS.items():
-        free_space(free_table, name, Chain(lengths), n, n_slow)
-    for name, lengths in CHAINS.items():
-        cluttered(free_table, name, Chain(lengths), n if name == "3 links" else n // 2, n_slow // 2)
-    planner_stage(free_table, 100 if quick else 500)
-    slots(free_table, 3 if quick else 20)
-    batch(free_table, 1000 if quick else 100_000)
+    if "free" in parts:
+        for name, lengths in CHAINS.items():
+            free_space(free_table, name, Chain(lengths), n, n_slow)
+    if "cluttered" in parts:
+        for name, lengths in CHAINS.items():
+            cluttered(free_table, name, Chain(lengths), n if name == "3 links" else n // 2,
+                      n_slow // 2)
+    if "planner" in parts:
+        planner_stage(free_table, 100 if quick else 500)
+    if "slots" in parts:
+        slots(free_table, 3 if quick else 20)
+    if "batch" in parts:
+        batch(free_table, 1000 if quick else 100_000)
+    if tuple(parts) != PARTS:
+        for row in free_table.rows:
+            print({k: v for k, v in row.items() if v not in ("", None)})
+        return
     load = os.getloadavg()
     free_table.notes += [
         *verdicts(free_table),
@@ -547,11 +555,15 @@ def main(quick: bool = False) -> None:
         f"2-core machine with other jobs running (load average {load[0]:.1f} / {load[1]:.1f} / "
         f"{load[2]:.1f} over 1 / 5 / 15 min at the end of the run): compare solvers by their "
         "ratio, e.g. to the numpy DLS reference, measured at 0.12 ms on an idle machine "
-        "(GUIDE section 2); the free-space verdicts use the CPU time",
-        "pfik's free-space solves: from the zero pose, far guided particles fold one joint to "
-        "the target's distance and swing onto it (fold=0.2), so most targets are reached in one "
-        "iteration (mean_iterations); no resampling by default (ess_threshold=None picks 0 at "
-        "guided=0.75)",
+        "(GUIDE section 2); the free-space verdicts use the CPU time, and in free space too "
+        "the solvers take turns target by target, so that a burst of other jobs hits them alike",
+        "pfik's solves from the zero pose: stage 0 of the \"pfik\" preset (pfik.ik.direct) "
+        "folds the start pose itself in closed form, every joint and both elbows (and, when all "
+        "of those collide, bent copies of it), before any particle cloud; it answers nearly "
+        "every query, in free space and in the clutter (mean_iterations close to 0: the "
+        "particle filter is not what answers these); the cloud's guided particles fold and "
+        "swing the same way where stage 0 fails; no resampling by default (ess_threshold=None "
+        "picks 0 at guided=0.75)",
         'pfik method="paper": the paper\'s filter (random walk of width 0.03 rad, filterpy '
         "systematic resampling below ESS N/2, mutation), on the first n_slow targets, 50 "
         "iterations at most: it shows what the random walk alone does from the zero pose",
@@ -576,5 +588,15 @@ def main(quick: bool = False) -> None:
     free_table.write()
 
 
+def _parts(argv: list[str]) -> tuple[str, ...]:
+    if "--parts" not in argv:
+        return PARTS
+    names = tuple(argv[argv.index("--parts") + 1].split(","))
+    bad = [p for p in names if p not in PARTS]
+    if bad:
+        sys.exit(f"--parts: expected some of {','.join(PARTS)}, got {','.join(bad)}")
+    return names
+
+
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    main(quick="--quick" in sys.argv, parts=_parts(sys.argv))

@@ -8,6 +8,8 @@ filter's settings (:class:`~pfik.ik.cloud.FilterSpec`) and its feasibility
 test (:class:`~pfik.ik.feasibility.Feasibility`); :meth:`~ParticleFilterIK.solve`
 is the loop over the pure stage functions of :mod:`pfik.ik.stages`::
 
+    answer = fold_start(...)     # stage 0, "pfik" preset only: the start folded, no draw
+    if answer.found: return it   # (in free space, from a far start: most queries)
     cloud = initialise(...)
     while cloud.best_error > tolerance and iterations < max_iterations:
         cloud = predict(cloud, ...)   # the proposals of pfik.ik.proposals
@@ -18,12 +20,9 @@ is the loop over the pure stage functions of :mod:`pfik.ik.stages`::
 
 Nothing carries from one solve to the next, so one filter may serve many
 threads at once (given a checker that may, such as pfik's own: see
-:class:`pfik.collision.CollisionChecker`). The methods
-:meth:`~ParticleFilterIK.initialise`, :meth:`~ParticleFilterIK.predict`,
-:meth:`~ParticleFilterIK.update`, :meth:`~ParticleFilterIK.resample`,
-:meth:`~ParticleFilterIK.mutate` and :meth:`~ParticleFilterIK.estimate`
-step the same stages one at a time on a cloud the filter keeps for
-inspection (``particles``, ``weights``, ...), like a filterpy filter.
+:class:`pfik.collision.CollisionChecker`). The methods of
+:class:`~pfik.ik.stepping.Stepping` (``initialise``, ``direct``, ``predict``,
+``update``, ...) step the same stages one at a time, like a filterpy filter.
 
 References
 ----------
@@ -36,7 +35,6 @@ R. Labbe, *FilterPy* (``filterpy.monte_carlo`` resampling).
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -45,39 +43,25 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pfik._random import RNGLike, as_generator
-from pfik._validate import as_finite_array, as_number, is_integer
+from pfik._validate import is_integer
 from pfik.chain import Chain
 from pfik.ik import stages
-from pfik.ik.cloud import MAX_PARTICLES, Cloud, FilterSpec, FloatArray
+from pfik.ik.cloud import Cloud, FloatArray
 from pfik.ik.feasibility import Checker, Feasibility
-from pfik.ik.presets import compose, preset_options
+from pfik.ik.options import as_vector, check_limits, filter_spec, fraction
+from pfik.ik.presets import preset_options
 from pfik.ik.proposals import Proposal
-from pfik.ik.resampling import check_scheme
-from pfik.ik.result import IKResult, IterationRecord, Outcome, iteration_record
+from pfik.ik.result import (
+    IKResult,
+    IterationRecord,
+    Outcome,
+    direct_record,
+    direct_result,
+    iteration_record,
+)
 from pfik.ik.stepping import Stepping
 
 __all__ = ["ParticleFilterIK", "as_vector", "check_limits"]
-
-
-def as_vector(value: ArrayLike, name: str, n: int) -> FloatArray:
-    """``value`` as a new finite float array of shape ``(n,)``, or ``ValueError`` naming it.
-
-    A float array of the right shape (what the planner and the benchmarks
-    pass, thousands of times) skips the general validation: a finite sum
-    means finite entries.
-    """
-    if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
-        arr = value.copy()
-        if math.isfinite(float(arr.sum())):
-            return arr
-    return as_finite_array(value, name, (n,))
-
-
-def _fraction(name: str, value: float) -> float:
-    number = float(value)
-    if not (np.isfinite(number) and 0.0 <= number <= 1.0):
-        raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
-    return number
 
 
 class ParticleFilterIK(Stepping):
@@ -134,6 +118,13 @@ class ParticleFilterIK(Stepping):
         The predict stage's moves with their mixing fractions (summing to 1),
         instead of the ones ``guided``, ``adaptive``, ``damping``, ``swing``
         and ``fold`` describe.
+    direct : bool or None
+        Before any cloud, fold the start pose itself in closed form
+        (:mod:`pfik.ik.direct`, stage 0: no random draw) and stop there when
+        a fold is within tolerance and feasible. ``None``: on when the
+        proposals are the ones the options compose and they fold (``fold``
+        not None, ``swing``, ``guided > 0``), off for explicit ``proposals``.
+        In free space, from a far start, this stage answers most queries.
 
     Examples
     --------
@@ -166,42 +157,13 @@ class ParticleFilterIK(Stepping):
         fold: float | None = 0.2,
         self_collision: bool = True,
         proposals: Sequence[tuple[float, Proposal]] | None = None,
+        direct: bool | None = None,
     ) -> None:
-        if not isinstance(chain, Chain):
-            raise ValueError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
-        if not is_integer(n_particles) or n_particles < 1:
-            raise ValueError(f"n_particles: expected an integer >= 1, got {n_particles!r}")
-        if n_particles > MAX_PARTICLES:
-            raise ValueError(f"n_particles: expected at most {MAX_PARTICLES} (a larger cloud would not "
-                             f"fit in memory), got {n_particles!r}")
-        sigma = as_number(sigma, "sigma", "a finite width > 0 in radians")
-        if not sigma > 0:
-            raise ValueError(f"sigma: expected a finite width > 0 in radians, got {sigma!r}")
-        check_scheme(resampling)
-        guided = _fraction("guided", guided)
-        if ess_threshold is None:
-            ess_threshold = 0.0 if guided >= 0.75 else 0.5
-        ess_threshold = _fraction("ess_threshold", ess_threshold)
-        if start_scale != np.inf:  # inf switches the preference off
-            start_scale = as_number(start_scale, "start_scale", "a distance > 0 in radians")
-        if not start_scale > 0:
-            raise ValueError(f"start_scale: expected a distance > 0 in radians, got {start_scale!r}")
-        if patience is not None and (not is_integer(patience) or patience < 1):
-            raise ValueError(f"patience: expected an integer >= 1 or None, got {patience!r}")
-        if proposals is None:
-            proposals = compose(sigma, guided, adaptive, damping, swing, fold)
-        proposals = tuple((float(f), p) for f, p in proposals)
-        total = sum(f for f, _ in proposals)
-        if not proposals or any(not f > 0 for f, _ in proposals) or abs(total - 1.0) > 1e-9:
-            raise ValueError(
-                f"proposals: expected (fraction, proposal) pairs with fractions > 0 summing "
-                f"to 1, got fractions {[f for f, _ in proposals]}"
-            )
-        self.spec = FilterSpec(
-            chain=chain, n_particles=int(n_particles), sigma=sigma, proposals=proposals,
-            resampling=resampling, ess_threshold=ess_threshold, start_scale=start_scale,
-            patience=None if patience is None else int(patience),
-        )
+        self.spec = filter_spec(
+            chain, n_particles=n_particles, sigma=sigma, resampling=resampling,
+            ess_threshold=ess_threshold, guided=guided, adaptive=adaptive,
+            start_scale=start_scale, damping=damping, patience=patience, swing=swing,
+            fold=fold, proposals=proposals, direct=direct)
         self.feasibility = Feasibility(chain, checker, bounds, obstacles, self_collision)
         # The stepping methods' cloud (never read by solve()).
         self.cloud: Cloud | None = None
@@ -237,7 +199,7 @@ class ParticleFilterIK(Stepping):
 
     @ess_threshold.setter
     def ess_threshold(self, value: float) -> None:
-        self.spec = dataclasses.replace(self.spec, ess_threshold=_fraction("ess_threshold", value))
+        self.spec = dataclasses.replace(self.spec, ess_threshold=fraction("ess_threshold", value))
 
     def __repr__(self) -> str:
         kinds = ", ".join(f"{f:g} {type(p).__name__}" for f, p in self.spec.proposals)
@@ -301,8 +263,20 @@ class ParticleFilterIK(Stepping):
         n = self.chain.n_links
         theta0 = np.zeros(n) if initial is None else as_vector(initial, "initial", n)
         records: list[IterationRecord] | None = [] if history else None
-        out = self.run(tgt[None], theta0[None], tolerance, max_iterations, as_generator(rng),
-                       records, deadline)
+        if not (rng is None or isinstance(rng, np.random.Generator)
+                or (is_integer(rng) and rng >= 0)):
+            as_generator(rng)  # its error; a generator is made only when a cloud needs it (run)
+        aims, starts = tgt[None], theta0[None]
+        if self.spec.direct is not None and max_iterations > 0 and (
+                deadline is None or time.perf_counter() <= deadline):  # stage 0, as in run()
+            hit = stages.fold_start(self.spec, self.feasibility, starts, aims, tolerance,
+                                    self.spec.direct)
+            if hit.found[0]:
+                if records is not None:
+                    records.append(direct_record(hit, tgt, self.feasibility, self.spec))
+                return direct_result(hit, tgt, time.perf_counter() - t0, records)
+        out = self.iterate(aims, starts, tolerance, max_iterations, as_generator(rng), records,
+                           deadline)
         result = self.result_of(out, 0, tgt, tolerance, time.perf_counter() - t0, records)
         if (deadline is not None and not result.success and result.iterations < max_iterations
                 and time.perf_counter() > deadline):
@@ -315,18 +289,51 @@ class ParticleFilterIK(Stepping):
         starts: FloatArray,
         tolerance: float,
         max_iterations: int,
-        rng: np.random.Generator,
+        rng: RNGLike,
         records: list[IterationRecord] | None = None,
         deadline: float | None = None,
     ) -> Outcome:
         """The loop of :meth:`solve` over ``G`` clouds at once, one per target.
 
         ``targets`` ``(G, 2)`` (scene units) and ``starts`` ``(G, n)``
-        (radians) are validated already. A cloud leaves the loop as soon as
-        its best is within ``tolerance``; the others go on, so the stages of
-        one iteration see only the clouds still going. ``records`` (``G = 1``
-        only) collects an :class:`IterationRecord` per iteration, and then
-        every particle is checked.
+        (radians) are validated already. With ``spec.direct``, stage 0
+        (:func:`pfik.ik.direct.fold_start`, no random draw) answers what it
+        can first; the other targets go through :meth:`iterate`, and
+        ``rng`` becomes a generator only then. ``records`` (``G = 1`` only)
+        collects an :class:`IterationRecord` per iteration.
+        """
+        if self.spec.direct is None or max_iterations == 0 or (
+                deadline is not None and time.perf_counter() > deadline):
+            return self.iterate(targets, starts, tolerance, max_iterations, as_generator(rng),
+                                records, deadline)
+        hit = stages.fold_start(self.spec, self.feasibility, starts, targets, tolerance,
+                                self.spec.direct)
+        if not np.count_nonzero(hit.found):  # (cheaper than .any() on one flag)
+            return self.iterate(targets, starts, tolerance, max_iterations, as_generator(rng),
+                                records, deadline)
+        if records is not None:
+            records.append(direct_record(hit, targets[0], self.feasibility, self.spec))
+        out = Outcome.answered_by(hit, self.spec.n_particles)
+        rest = (~hit.found).nonzero()[0] if len(hit.found) > 1 else ()
+        if len(rest):
+            out.put(rest, self.iterate(targets[rest], starts[rest], tolerance, max_iterations,
+                                       as_generator(rng), records, deadline))
+        return out
+
+    def iterate(
+        self,
+        targets: FloatArray,
+        starts: FloatArray,
+        tolerance: float,
+        max_iterations: int,
+        rng: np.random.Generator,
+        records: list[IterationRecord] | None = None,
+        deadline: float | None = None,
+    ) -> Outcome:
+        """Stages 1-5 on ``G`` clouds: a cloud leaves as soon as its best is within ``tolerance``.
+
+        The others go on, so the stages of one iteration see only the
+        clouds still going. With ``records`` (``G = 1``) every particle is checked.
         """
         spec, fac = self.spec, self.feasibility
         lazy = records is None
@@ -381,12 +388,15 @@ class ParticleFilterIK(Stepping):
         err = float(out.best_error[i])
         success = err <= tolerance
         ee = out.best_end_effector[i]
-        return IKResult(configuration=stages.wrap_exact(out.best[i]),
-                        end_effector=np.array([ee.real, ee.imag]), error=err,
+        best = stages.wrap_exact(out.best[i])
+        if out.answered is not None and out.answered[i]:  # stage 0: no cloud, the one pose
+            particles, weights = best[None].copy(), np.ones(1)
+        else:
+            particles, weights = out.particles[i].copy(), out.weights[i].copy()
+        return IKResult(configuration=best, end_effector=np.array([ee.real, ee.imag]), error=err,
                         iterations=int(out.iterations[i]), success=bool(success),
                         reason=self.reason(out, i, target, tolerance), elapsed=elapsed,
-                        target=target, history=records, particles=out.particles[i].copy(),
-                        weights=out.weights[i].copy())
+                        target=target, history=records, particles=particles, weights=weights)
 
     def reason(self, out: Outcome, i: int, target: FloatArray, tolerance: float) -> str | None:
         """Why cloud ``i`` of a :meth:`run` missed ``target`` (``None``: it did not)."""
@@ -395,13 +405,3 @@ class ParticleFilterIK(Stepping):
         if out.best_error[i] <= tolerance:
             return None
         return self.feasibility.unreachable_reason(target, tolerance)
-
-
-def check_limits(tolerance: float, max_iterations: int) -> tuple[float, int]:
-    tol = as_number(tolerance, "tolerance", "a distance > 0 in scene units")
-    if not (math.isfinite(tol) and tol > 0):
-        raise ValueError(f"tolerance: expected a distance > 0 in scene units, got {tolerance!r}")
-    if not is_integer(max_iterations) or max_iterations < 0:
-        raise ValueError(f"max_iterations: expected an integer >= 0, got {max_iterations!r}")
-    return tol, int(max_iterations)
-

@@ -8,7 +8,7 @@ changed in place and nothing is remembered between calls. So
 >>> import numpy as np
 >>> import pfik
 >>> from pfik.ik import ParticleFilterIK, stages
->>> pf = ParticleFilterIK(pfik.Chain([1.0, 0.8, 0.6]))
+>>> pf = ParticleFilterIK(pfik.Chain([1.0, 0.8, 0.6]), direct=False)
 >>> spec, fac, target = pf.spec, pf.feasibility, np.array([1.2, 0.9])
 >>> rng = np.random.default_rng(0)
 >>> cloud = stages.initialise(spec, fac, np.zeros((1, 3)), target[None], 1e-6, rng)
@@ -18,13 +18,22 @@ changed in place and nothing is remembered between calls. So
 array([ True])
 
 is exactly what ``pf.solve(target, tolerance=1e-6, rng=0)`` does (its loop,
-:meth:`pfik.ik.ParticleFilterIK.solve`, is these calls).
+:meth:`pfik.ik.ParticleFilterIK.solve`, is these calls). The ``"pfik"``
+preset (``direct`` on) first calls stage 0, :func:`fold_start`, which draws
+nothing, and would have answered this far target by itself:
+
+>>> hit = stages.fold_start(spec, fac, np.zeros((1, 3)), target[None], 1e-6)
+>>> hit.found
+array([ True])
 
 Every stage works on ``G`` clouds at once, one per target (``G = 1`` for
 one solve), so a batch of targets costs a few numpy calls per stage, not a
 few per target: arrays have a leading axis ``G`` (see :class:`~pfik.ik.cloud.Cloud`),
 targets are ``(G, 2)`` (scene units) and starts ``(G, n)`` (radians).
 
+0. :func:`fold_start` (pfik's preset only, :mod:`pfik.ik.direct`) -- the
+   closed-form folds of the start pose itself, no draw; a query it answers
+   ends there, before any cloud;
 1. :func:`initialise` -- ``N`` particles around the start ``R_0``;
 2. :func:`predict` (exploration) -- every particle moves by one of the
    filter's proposals (:mod:`pfik.ik.proposals`);
@@ -47,12 +56,13 @@ from numpy.typing import NDArray
 from pfik.chain import Kinematics, forward_kinematics
 from pfik.ik.best import ONE_TRUE, all_true, remember_best, set_best
 from pfik.ik.cloud import Cloud, FilterSpec, FloatArray, project, wrap_exact
+from pfik.ik.direct import fold_start
 from pfik.ik.feasibility import Feasibility
 from pfik.ik.mutation import replace_zero_weights, respread
 from pfik.ik.proposals import view_of
 from pfik.ik.resampling import resample as filterpy_resample
 
-__all__ = ["estimate", "initialise", "mutate", "predict", "resample", "weights"]
+__all__ = ["estimate", "fold_start", "initialise", "mutate", "predict", "resample", "weights"]
 
 BoolArray = NDArray[np.bool_]
 
