@@ -152,7 +152,7 @@ def side_by_side(rows: Any, metric: str = "time_total", *, runs: int | None = No
     axes[0, parameters.index("tolerance")].invert_xaxis()
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside upper right", ncols=len(labels), frameon=False,
-               title="scene (median, IQR band)")
+               title="scene (share of runs)" if metric == "reached" else "scene (median, IQR band)")
     n = f", {runs} runs per point" if runs else ""
     fig.suptitle(f"Figure 3 in both presets: {LABELS.get(metric, metric).replace(chr(10), ' ')}{n}",
                  x=0.01, ha="left")
