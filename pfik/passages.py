@@ -144,6 +144,9 @@ def passage(
         right, left = (np.array(centre.offset_curve(side * width / 2, join_style="mitre",
                                                     mitre_limit=10.0).coords)
                        for side in (-1.0, 1.0))
+        if min(len(right), len(left)) < 2:
+            raise SceneError("width", f"expected a passage narrower than its bends; at width "
+                             f"{width:.3g} one wall vanishes")
     obstacles = [_strip(right, -1.0, wall), _strip(left, 1.0, wall)]
     c, s = math.cos(turn), math.sin(turn)
     rot = np.array([[c, -s], [s, c]])
@@ -223,6 +226,8 @@ def hairpin(n: int, *, turn: float = 0.0, goal_radius: float = 0.01) -> Scene:
     The arm starts straight along ``-x``; ``G`` is at the passage's far end:
     the end-effector must first move away from ``G`` and the arm must thread
     in (the reverse of coming out). Width ``2 log(n) / n`` as the horn's.
+    For ``n = 5`` that width is more than the bend allows (one wall vanishes:
+    :class:`~pfik.scene.SceneError`).
     """
     inside = np.zeros(n)
     k = n // 2

@@ -290,7 +290,8 @@ def test_same_seed_same_plan_and_global_state_untouched(scenes):
                           "iterations, tolerance, spacing, epsilon, final_iterations, "
                           "max_trajectories, try_all, margin, clearance, attempts, lag, "
                           "patience, repair_attempts, max_step, motion_iterations, "
-                          "taut_check, method, time_limit, fallback, fallback_time"),
+                          "taut_check, method, time_limit, fallback, fallback_time, "
+                          "withdraw"),
     ({"method": "fast"}, "method: expected one of 'pfik', 'paper', got 'fast'"),
         ({"taut_check": "yes"}, "taut_check: expected True or False, got 'yes'"),
     ],

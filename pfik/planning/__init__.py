@@ -11,6 +11,9 @@
   a filter stage per target, every motion certified free;
   :func:`make_filters` builds the filters.
 * :mod:`~pfik.planning.plan` -- :func:`plan`, the loop over the two.
+* :mod:`~pfik.planning.withdraw` -- :func:`withdrawal`: an arm that starts in
+  a passage drawn out along its own body (``plan(..., withdraw=True)``; beyond
+  the paper).
 * :mod:`~pfik.planning.result` -- :class:`PlanResult` and its parts.
 * :mod:`~pfik.planning.io` -- plan files (:func:`save_plan`, :func:`load_plan`).
 
@@ -39,6 +42,7 @@ from pfik.planning.parameters import (
 from pfik.planning.plan import plan
 from pfik.planning.prepare import Candidate, Preparation, prepare, reach_interval, taut_ruling, within_reach
 from pfik.planning.result import STAGES, FreeSpace, PlanResult, RuledOut, StageRecord, Stuck, Trajectory
+from pfik.planning.withdraw import Withdrawal, withdrawal
 
 __all__ = [
     "CLEARANCE_LEVELS",
@@ -60,6 +64,7 @@ __all__ = [
     "StageRecord",
     "Stuck",
     "Trajectory",
+    "Withdrawal",
     "clearance_levels",
     "follow",
     "load_plan",
@@ -71,5 +76,6 @@ __all__ = [
     "reach_interval",
     "save_plan",
     "taut_ruling",
+    "withdrawal",
     "within_reach",
 ]

@@ -235,6 +235,8 @@ SCHEMA: dict[str, ParameterSpec] = {s.name: s for s in (
           sweepable=False),
     _spec("fallback_time", float, 10.0, "seconds the joint-space fallback may search",
           unit="seconds", noun="time", low=0, low_open=True, typical=(1.0, 60.0), sweepable=False),
+    _spec("withdraw", bool, False, "first draw the arm out of the passage it starts in, "
+          "along its own body (pfik.planning.withdraw), then plan from there", sweepable=False),
 )}
 
 #: Defaults of the distance parameters that scale with the arm, as fractions of its reach.
@@ -269,7 +271,10 @@ class PlanParameters:
     every filter run); ``fallback`` -- after the filter gives up, ``"ompl"``
     searches joint space with OMPL's RRTConnect from the filter's poses for
     up to ``fallback_time`` seconds (:mod:`pfik.planning.fallback`; the
-    default ``"none"`` is the paper's method alone).
+    default ``"none"`` is the paper's method alone); ``withdraw`` -- first
+    draw the arm out of the passage it starts in along its own body
+    (:mod:`pfik.planning.withdraw`), then plan from there (off: the paper's
+    method).
 
     Examples
     --------
@@ -304,6 +309,7 @@ class PlanParameters:
     time_limit: float | None = None
     fallback: str = "none"
     fallback_time: float = 10.0
+    withdraw: bool = False
 
     def __post_init__(self) -> None:
         for name, spec in SCHEMA.items():

@@ -58,6 +58,13 @@ What pfik adds to the paper
   in order of length, with fresh randomness, up to ``attempts`` rounds; an arm
   that falls behind its targets by more than ``lag * spacing`` for
   ``patience`` stages in a row is given up early.
+* **Withdrawing from a passage** (``withdraw=True``, off by default). An arm
+  that starts in a narrow passage closed on its sides can only leave through
+  the mouth, the end-effector retracing the passage; the filter, which only
+  pulls the end-effector, jams the body there. :func:`pfik.planning.withdraw.withdrawal`
+  draws the arm out along its own body first and the loop above plans from
+  there; ``found_by`` is then ``"withdraw+particle_filter"`` (or
+  ``"withdraw+ompl:RRTConnect"`` after the fallback).
 * **The optimal path through the corridor.** :func:`pfik.freespace.optimal_path`
   drops the trapezoid-centre vertices a roadmap path does not need (it keeps
   the one where a path turns back round an obstacle's tip, where dropping it
@@ -184,6 +191,9 @@ def plan(
 
     # Always a seed, recorded in the result: plan(scene, rng=result.seed) replays any plan.
     seed = seed_of(rng)
+    # -- issue 18: draw the arm out of its passage first, then plan from there --
+    if params.withdraw:
+        return _withdraw_then_plan(scene, params, seed, checker, record, progress)
     gen = np.random.default_rng(seed)
     timings = dict.fromkeys(STAGES, 0.0)
     t_start = time.perf_counter()
@@ -243,6 +253,40 @@ def plan(
                          stuck=None, message=found.message, found_by=found.method,
                          final_distance=final, best_distance=min(result.best_distance, final))
     return result
+
+
+def _withdraw_then_plan(scene: Scene, params: PlanParameters, seed: int, checker: Any,
+                        record: bool, progress: bool) -> PlanResult:
+    """``withdraw=True``: :func:`pfik.planning.withdraw.withdrawal`, then :func:`plan` from there.
+
+    The result's path is the withdrawal, then the plan from its last pose;
+    its trajectories are those of that plan (starting where the withdrawal
+    ends). When no withdrawal is found, the plan starts from ``R_0`` as
+    without ``withdraw`` and its message says why.
+    """
+    from pfik.collision import CollisionChecker
+    from pfik.planning.withdraw import withdrawal
+
+    t0 = time.perf_counter()
+    checker = checker if checker is not None else CollisionChecker.from_scene(scene)
+    lead = withdrawal(scene, checker, motion_iterations=params.motion_iterations)
+    spent = time.perf_counter() - t0
+    rest = replace(params, withdraw=False)
+    if params.time_limit is not None:
+        rest = replace(rest, time_limit=max(params.time_limit - spent, 1e-3))
+    start = scene if lead.configurations is None else scene.replace(
+        initial=lead.configurations[-1])
+    inner = plan(start, rest, rng=seed, checker=checker, record=record, progress=progress)
+    timings = dict(inner.timings)
+    timings["follow"] += spent
+    timings["total"] += spent
+    if lead.configurations is None:
+        return replace(inner, parameters=params, timings=timings,
+                       message=f"{inner.message}; {lead.message}")
+    q = np.vstack((lead.configurations, inner.configurations[1:]))
+    found_by = None if inner.found_by is None else f"withdraw+{inner.found_by}"
+    return replace(inner, scene=scene, parameters=params, timings=timings, configurations=q,
+                   found_by=found_by, message=f"{lead.message}; then {inner.message}")
 
 
 def _observer(records: list[StageRecord], trajectory: int, attempt: int) -> Any:
