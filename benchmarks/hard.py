@@ -5,10 +5,12 @@ and three of pfik's own -- a turning slot, a zig-zag between staggered walls,
 and a hairpin that first leads away from the goal -- for several numbers of
 links ``n``. For every instance and seed:
 
-* pfik: ``pfik.plan(scene, rng=seed, fallback="ompl")`` -- the paper's
-  method, then OMPL's RRTConnect in joint space from the filter's poses with
-  pfik's checker and swept-motion test when the filter gives up; wall time
-  (a fallback that runs out of time counts as a failure at the time spent),
+* pfik: ``pfik.plan(scene, rng=seed, withdraw=True, fallback="ompl")`` --
+  the arm first withdrawn from its passage along its own body
+  (:mod:`pfik.planning.withdraw`), then the paper's method from there, then
+  OMPL's RRTConnect in joint space from the filter's poses with pfik's
+  checker and swept-motion test when the filter gives up; CPU time of the
+  process (a fallback that runs out of time counts as a failure at the time spent),
   which method found the path, and the collisions the dense independent
   re-check of ``tests/`` finds (every pose, every motion at 0.0005 rad);
 * OMPL RRTConnect alone from ``R_0`` to a goal pose, every motion checked at
@@ -25,6 +27,7 @@ seeds few (see the table's notes).
 
 from __future__ import annotations
 
+import itertools
 import sys
 import time
 from pathlib import Path
@@ -61,35 +64,62 @@ def goal_pose(scene: pfik.Scene, family: str, n: int, seed: int) -> np.ndarray |
     return found[0] if len(found) else None
 
 
+#: Numbers of links of every family.
+SIZES = (4, 5, 6, 7, 8, 9, 10, 12, 14, 16, 18, 20)
+
+
+class Recheck:
+    """The independent re-check of paths, each motion (pair of consecutive poses) checked once.
+
+    Every seed's path starts with the same withdrawal; the motions it shares with
+    an earlier path are not checked again.
+    """
+
+    def __init__(self, scene: pfik.Scene) -> None:
+        self.independent = IndependentChecker(scene)
+        self.seen: dict[bytes, int] = {}
+
+    def collisions(self, q: np.ndarray) -> int:
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        bad = 0
+        for a, b in itertools.pairwise(q):
+            key = a.tobytes() + b.tobytes()
+            if key not in self.seen:
+                self.seen[key] = len(self.independent.check_path(np.vstack((a, b)),
+                                                                 step=RESOLUTION))
+            bad += self.seen[key]
+        return bad
+
+
 def cases(quick: bool) -> list[tuple[str, int]]:
     if quick:
         return [("horn", 4), ("hairpin", 6)]
-    horn = [("horn", n) for n in (4, 5, 6, 7, 8, 9, 10, 12, 16, 20)]
-    own = [(f, n) for f in ("turning_slot", "zigzag", "hairpin") for n in (6, 10)]
-    return horn + own
+    # No hairpin of 5 links: its passage would be wider than its bend (pfik.passages.hairpin).
+    return [(f, n) for f in ("horn", "turning_slot", "zigzag", "hairpin") for n in SIZES
+            if (f, n) != ("hairpin", 5)]
 
 
 def main(quick: bool = False) -> None:
-    seeds = range(1 if quick else 5)
+    seeds = range(1 if quick else 10)
     ompl_seeds = range(1 if quick else 2)
-    fallback_cap = 2.0 if quick else 12.0
-    ompl_cap = 2.0 if quick else 15.0
-    table = Table("hard", "Hard scenes: pfik (filter, then OMPL fallback) vs OMPL RRTConnect "
-                  "at 0.0005 rad", quick=quick)
+    fallback_cap = 2.0 if quick else 5.0
+    ompl_cap = 2.0 if quick else 5.0
+    table = Table("hard", "Hard scenes: pfik (withdrawal, filter, then OMPL fallback) vs OMPL "
+                  "RRTConnect at 0.0005 rad", quick=quick)
     figure_rows = []
     for family, n in cases(quick):
         scene = passages.family(family)(n)
-        independent = IndependentChecker(scene)
+        independent = Recheck(scene)
         times, ok, methods, bad = [], 0, [], 0
         for seed in seeds:
-            t0 = time.perf_counter()
-            r = pfik.plan(scene, rng=seed, attempts=ATTEMPTS, fallback="ompl",
+            t0 = time.process_time()
+            r = pfik.plan(scene, rng=seed, attempts=ATTEMPTS, withdraw=True, fallback="ompl",
                           fallback_time=fallback_cap)
-            times.append(time.perf_counter() - t0)
+            times.append(time.process_time() - t0)
             if r.reached:
                 ok += 1
                 methods.append(r.found_by)
-                bad += len(independent.check_path(r.configurations, step=RESOLUTION))
+                bad += independent.collisions(r.configurations)
         o_times, o_ok, o_bad = [], 0, 0
         checker = CollisionChecker.from_scene(scene)
         for seed in ompl_seeds:
@@ -97,29 +127,35 @@ def main(quick: bool = False) -> None:
             if q_goal is None:
                 o_times.append(float("nan"))
                 continue
+            t0 = time.process_time()
             o = ompl_plan(scene, q_goal, checker, time_limit=ompl_cap)
-            o_times.append(o["time"])
+            o_times.append(min(time.process_time() - t0, ompl_cap) if o["success"] else ompl_cap)
             if o["success"]:
                 o_ok += 1
-                o_bad += len(independent.check_path(o["path"], step=RESOLUTION))
+                o_bad += independent.collisions(o["path"])
         feasible = (ok > 0 and bad == 0) or (o_ok > 0 and o_bad == 0)
         pm, om = median(times), median(o_times)
         row = dict(family=family, n=n, known_feasible=feasible,
                    pfik_solved=f"{ok}/{len(times)}", pfik_median_s=pm,
                    pfik_p90_s=percentile(times, 90),
+                   by_withdraw_filter=methods.count("withdraw+particle_filter"),
                    by_filter=methods.count("particle_filter"),
-                   by_ompl_fallback=sum(1 for m in methods if m and m.startswith("ompl")),
+                   by_ompl_fallback=sum(1 for m in methods if m and "ompl" in m),
                    pfik_collisions=bad, ompl_solved=f"{o_ok}/{len(o_times)}",
                    ompl_median_s=om, ompl_p90_s=percentile(o_times, 90),
                    ompl_collisions=o_bad, time_ratio=pm / om if om > 0 else float("nan"))
         table.add(**row)
         figure_rows.append((family, n, ok / len(times), pm, o_ok / len(o_times), om))
     table.notes += [
-        f"pfik: plan(attempts={ATTEMPTS}, fallback='ompl', fallback_time={fallback_cap:g} s), "
-        f"{len(seeds)} seeds; "
+        f"pfik: plan(attempts={ATTEMPTS}, withdraw=True, fallback='ompl', "
+        f"fallback_time={fallback_cap:g} s), {len(seeds)} seeds; "
         f"OMPL RRTConnect alone: {len(ompl_seeds)} seeds, capped at {ompl_cap:g} s (a cap is a "
         "failure at the cap; medians include failures at the time they took).",
-        "time_ratio = pfik median / OMPL median (below 1: pfik faster).",
+        "time_ratio = pfik median / OMPL median (below 1: pfik faster). Times are CPU "
+        "seconds of the process (time.process_time), OMPL's C++ included.",
+        "by_withdraw_filter: the arm withdrawn along its own body, then the paper's filter; "
+        "by_filter: the paper's method alone (the withdrawal found nothing); by_ompl_fallback: "
+        "OMPL's RRTConnect took over after the filter (after a withdrawal or not).",
         "Measured on a 2-core machine shared with other agents: times are under load.",
         "collisions: poses and motions the independent shapely re-check (0.0005 rad) finds.",
     ]

@@ -30,6 +30,18 @@ wall is a strip ``wall`` thick on the side away from the passage, which keeps
 the free width of the passage OMPL's. ``B`` is a square well beyond the
 arm's reach, so it never constrains the arm (OMPL has no ``B``).
 
+What a fixed base can do. An arm lying in a passage closed on its sides
+must leave through one of its ends. Leaving through the far end would need
+it to advance along the passage by about its own length, which a fixed base
+cannot give: for :func:`horn`, :func:`turning_slot` and :func:`zigzag` the
+planner's taut-arm test rules those candidate end-effector paths out (the
+arm, pulled taut, would need 1.003 to 1.04 times its length for n = 6 to 20),
+leaving the path that retraces the passage to its mouth, which
+:mod:`pfik.planning.withdraw` follows with the whole body. In
+:func:`hairpin` the arm starts outside and ``G`` lies just past the end of
+the short inner wall, where the arm reaches it from the open side: no
+threading is needed.
+
 All lengths in scene units, angles in radians.
 """
 
