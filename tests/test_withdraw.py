@@ -146,3 +146,10 @@ def test_a_passage_wider_than_its_bend_is_refused():
     with pytest.raises(pfik.SceneError, match=r"^width: expected a passage narrower than its "
                                               r"bends; at width 0\.644 one wall vanishes$"):
         passages.hairpin(5)
+
+
+def test_a_withdrawn_plan_survives_its_plan_file(tmp_path):
+    result = pfik.plan(passages.horn(6), rng=0, withdraw=True)
+    back = pfik.load_plan(pfik.save_plan(result, tmp_path / "horn.json"))
+    assert back.found_by == "withdraw+particle_filter" and back.parameters.withdraw
+    assert np.array_equal(back.configurations, result.configurations)
