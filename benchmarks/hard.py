@@ -47,9 +47,10 @@ from pfik import passages  # noqa: E402
 from pfik.collision import CollisionChecker  # noqa: E402
 from pfik.planning.joint_search import goal_poses  # noqa: E402
 
-#: Rounds of the filter before the fallback (the default 6 spends seconds on a passage it
-#: cannot thread; two rounds keep most of the filter's wins).
-ATTEMPTS = 2
+#: Rounds of the filter before the fallback: pfik's default. (With the withdrawal doing the
+#: passage's work the filter no longer spends its rounds on passages it cannot thread, and
+#: on the hairpin family six rounds reach more often, and sooner, than two and the fallback.)
+ATTEMPTS = 6
 
 
 def goal_pose(scene: pfik.Scene, family: str, n: int, seed: int) -> np.ndarray | None:
