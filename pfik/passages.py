@@ -30,6 +30,18 @@ wall is a strip ``wall`` thick on the side away from the passage, which keeps
 the free width of the passage OMPL's. ``B`` is a square well beyond the
 arm's reach, so it never constrains the arm (OMPL has no ``B``).
 
+What a fixed base can do. An arm lying in a passage closed on its sides
+must leave through one of its ends. Leaving through the far end would need
+it to advance along the passage by about its own length, which a fixed base
+cannot give: for :func:`horn`, :func:`turning_slot` and :func:`zigzag` the
+planner's taut-arm test rules those candidate end-effector paths out (the
+arm, pulled taut, would need 1.003 to 1.04 times its length for n = 6 to 20),
+leaving the path that retraces the passage to its mouth, which
+:mod:`pfik.planning.withdraw` follows with the whole body. In
+:func:`hairpin` the arm starts outside and ``G`` lies just past the end of
+the short inner wall, where the arm reaches it from the open side: no
+threading is needed.
+
 All lengths in scene units, angles in radians.
 """
 
@@ -144,6 +156,9 @@ def passage(
         right, left = (np.array(centre.offset_curve(side * width / 2, join_style="mitre",
                                                     mitre_limit=10.0).coords)
                        for side in (-1.0, 1.0))
+        if min(len(right), len(left)) < 2:
+            raise SceneError("width", f"expected a passage narrower than its bends; at width "
+                             f"{width:.3g} one wall vanishes")
     obstacles = [_strip(right, -1.0, wall), _strip(left, 1.0, wall)]
     c, s = math.cos(turn), math.sin(turn)
     rot = np.array([[c, -s], [s, c]])
@@ -223,6 +238,8 @@ def hairpin(n: int, *, turn: float = 0.0, goal_radius: float = 0.01) -> Scene:
     The arm starts straight along ``-x``; ``G`` is at the passage's far end:
     the end-effector must first move away from ``G`` and the arm must thread
     in (the reverse of coming out). Width ``2 log(n) / n`` as the horn's.
+    For ``n = 5`` that width is more than the bend allows (one wall vanishes:
+    :class:`~pfik.scene.SceneError`).
     """
     inside = np.zeros(n)
     k = n // 2
