@@ -130,6 +130,11 @@ class ParticleFilterIK(Stepping):
         (:mod:`~pfik.ik.proposals.fold`); ``None`` never. Default 0.2.
     self_collision : bool
         For a checker built from ``obstacles``: reject non-adjacent links touching.
+    self_motion : float or None
+        With a collision checker and the fold: while all particles are
+        farther than ``fold * reach`` from the target, this share of them
+        samples its whole family of exact solutions
+        (:class:`~pfik.ik.proposals.SelfMotion`); ``None`` never. Default 1.
     proposals : sequence of (float, Proposal), optional
         The predict stage's moves with their mixing fractions (summing to 1),
         instead of the ones ``guided``, ``adaptive``, ``damping``, ``swing``
@@ -166,6 +171,7 @@ class ParticleFilterIK(Stepping):
         fold: float | None = 0.2,
         self_collision: bool = True,
         proposals: Sequence[tuple[float, Proposal]] | None = None,
+        self_motion: float | None = 1.0,
     ) -> None:
         if not isinstance(chain, Chain):
             raise ValueError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
@@ -188,8 +194,10 @@ class ParticleFilterIK(Stepping):
             raise ValueError(f"start_scale: expected a distance > 0 in radians, got {start_scale!r}")
         if patience is not None and (not is_integer(patience) or patience < 1):
             raise ValueError(f"patience: expected an integer >= 1 or None, got {patience!r}")
+        feasibility = Feasibility(chain, checker, bounds, obstacles, self_collision)
         if proposals is None:
-            proposals = compose(sigma, guided, adaptive, damping, swing, fold)
+            proposals = compose(sigma, guided, adaptive, damping, swing, fold, self_motion,
+                                clutter=feasibility.checker is not None)
         proposals = tuple((float(f), p) for f, p in proposals)
         total = sum(f for f, _ in proposals)
         if not proposals or any(not f > 0 for f, _ in proposals) or abs(total - 1.0) > 1e-9:
@@ -202,7 +210,7 @@ class ParticleFilterIK(Stepping):
             resampling=resampling, ess_threshold=ess_threshold, start_scale=start_scale,
             patience=None if patience is None else int(patience),
         )
-        self.feasibility = Feasibility(chain, checker, bounds, obstacles, self_collision)
+        self.feasibility = feasibility
         # The stepping methods' cloud (never read by solve()).
         self.cloud: Cloud | None = None
         self.target: FloatArray | None = None
