@@ -19,6 +19,15 @@ and not free is then located by bisection to ``1e-10`` rad, so the fraction is
 exact up to that (and up to free or blocked intervals narrower than a grid
 step, 2 pi / GRID). Collision is decided by the shapely checker of
 ``tests/independent_checker.py``, which shares no code with pfik.
+
+The fractions of the cases
+--------------------------
+Drawn as above, free fractions near the top of the range are far more common
+than near the bottom: the 16 cases of ``cases()`` lie in 1.1-9.9 %, 15 of
+them above 4 %. ``cases(spread=True)`` instead keeps ``k / 4`` cases in each
+of the four bins [0.5, 1.06), [1.06, 2.24), [2.24, 4.73), [4.73, 10] % (even
+in the logarithm), drawing until every bin is full: the hard end of the
+range weighs as much as the easy one.
 """
 
 from __future__ import annotations
@@ -29,10 +38,13 @@ import numpy as np
 from independent_checker import IndependentChecker
 
 from pfik import Chain, Goal, Scene
+from pfik.scene import SceneError
 
 LENGTHS = (1.0, 0.8, 0.6)
 GRID = 3600
 BOUNDS = (-3.0, -3.0, 3.0, 3.0)
+#: Edges of the free-fraction bins of ``cases(spread=True)``: 0.5 % * 20^(i/4).
+SPREAD_EDGES = tuple(0.005 * 20.0 ** (i / 4) for i in range(5))
 
 
 @dataclass
@@ -112,12 +124,18 @@ def free_fraction(checker: IndependentChecker, target: np.ndarray) -> float:
     return free / total if total > 0 else 0.0
 
 
-def cases(k: int = 16, seed: int = 7) -> list[SlotCase]:
-    """``k`` cases with a free fraction in [0.5 %, 10 %], drawn with ``seed``."""
+def cases(k: int = 16, seed: int = 7, spread: bool = False) -> list[SlotCase]:
+    """``k`` cases with a free fraction in [0.5 %, 10 %], drawn with ``seed``.
+
+    ``spread``: ``k / 4`` (rounded up) in each bin of ``SPREAD_EDGES``, in the
+    order drawn (module docstring).
+    """
     chain = Chain(list(LENGTHS))
     rng = np.random.default_rng(seed)
     out: list[SlotCase] = []
     zero = np.zeros((1, 3))
+    per_bin = -(-k // 4)
+    filled = [0, 0, 0, 0]
     while len(out) < k:
         r = rng.uniform(1.2, 2.2)
         at = rng.uniform(0.3, np.pi - 0.3) * rng.choice([-1, 1])
@@ -126,11 +144,20 @@ def cases(k: int = 16, seed: int = 7) -> list[SlotCase]:
         width, depth = rng.uniform(0.1, 0.25), rng.uniform(0.25, 0.6)
         obstacles = slot(goal, angle, width, depth)
         target = goal + 0.06 * np.array([np.cos(angle), np.sin(angle)])
-        scene = Scene(bounds=BOUNDS, obstacles=obstacles, chain=chain, goal=Goal(center=target))
+        try:
+            scene = Scene(bounds=BOUNDS, obstacles=obstacles, chain=chain, goal=Goal(center=target))
+        except SceneError:
+            continue  # the straight start touches the slot
         checker = IndependentChecker(scene)
         if not checker.free(zero)[0]:
             continue  # the straight start must be free
         f = free_fraction(checker, target)
-        if 0.005 <= f <= 0.10:
-            out.append(SlotCase(obstacles, target, f, width, depth))
+        if not 0.005 <= f <= 0.10:
+            continue
+        if spread:
+            b = min(int(np.searchsorted(SPREAD_EDGES, f, side="right")) - 1, 3)
+            if filled[b] >= per_bin:
+                continue
+            filled[b] += 1
+        out.append(SlotCase(obstacles, target, f, width, depth))
     return out

@@ -444,53 +444,69 @@ def batch(table: Table, m: int) -> None:
 
 
 def slots(table: Table, seeds: int) -> None:
-    """Narrow slots (_narrow_slots.py): success within 5 ms of CPU, pfik and paper vs rtb + restarts."""
+    """Narrow slots (_narrow_slots.py): success within 5 ms of CPU, pfik and paper vs rtb + restarts.
+
+    Two case sets: the 16 cases of ``cases()`` (every solver), and the 16 of
+    ``cases(spread=True)``, four in each free-fraction bin from 0.5 % to 10 %
+    (pfik and rtb only: the paper's filter is near 0 % on the first set
+    already, at 500 iterations a solve).
+    """
     chain = Chain(list(narrow_slots.LENGTHS))
     bounds = narrow_slots.BOUNDS
-    cases = narrow_slots.cases()
     zero = np.zeros(chain.n_links)
     budget = SLOT_BUDGET_MS / 1e3
-    found: dict[str, list[float]] = {}
-    colliding: dict[str, int] = {}
-    fractions = [c.free_fraction for c in cases]
     rtb = peers(chain, []).get("rtb ik_LM (C++)")
-    for c in cases:
-        referee = Referee(chain, c.obstacles, bounds)
-        checker = CollisionChecker(chain, c.obstacles, bounds)
-        runs: dict[str, Callable[[int], tuple[float, bool]]] = {}
-        for method in ("pfik", "paper"):
-            pf = ParticleFilterIK.from_preset(method, chain, checker=checker, bounds=bounds,
-                                              obstacles=c.obstacles)
+    for spread in (False, True):
+        cases = narrow_slots.cases(spread=spread)
+        found: dict[str, list[float]] = {}
+        colliding: dict[str, int] = {}
+        iterations: dict[str, list[int]] = {}
+        fractions = [c.free_fraction for c in cases]
+        for c in cases:
+            referee = Referee(chain, c.obstacles, bounds)
+            checker = CollisionChecker(chain, c.obstacles, bounds)
+            runs: dict[str, Callable[[int], tuple[float, bool, int]]] = {}
+            for method in ("pfik",) if spread else ("pfik", "paper"):
+                pf = ParticleFilterIK.from_preset(method, chain, checker=checker, bounds=bounds,
+                                                  obstacles=c.obstacles)
 
-            def run(i: int, pf: ParticleFilterIK = pf) -> tuple[float, bool]:
-                t0 = CLOCK()
-                res = pf.solve(c.target, initial=zero, tolerance=1e-3, max_iterations=500, rng=i)
-                dt = CLOCK() - t0
-                hit = bool(res.success and referee.in_collision(res.configuration[None])[0])
-                return (dt if res.success and not hit else np.inf), hit
+                def run(i: int, pf: ParticleFilterIK = pf) -> tuple[float, bool, int]:
+                    t0 = CLOCK()
+                    res = pf.solve(c.target, initial=zero, tolerance=1e-3, max_iterations=500,
+                                   rng=i)
+                    dt = CLOCK() - t0
+                    hit = bool(res.success and referee.in_collision(res.configuration[None])[0])
+                    return (dt if res.success and not hit else np.inf), hit, res.iterations
 
-            runs["pfik" if method == "pfik" else 'pfik method="paper"'] = run
-        if rtb is not None:
-            restart = _with_restarts(rtb, chain, zero, 1e-3, budget, referee)
-            runs["rtb ik_LM (C++) + restarts"] = lambda i, restart=restart: (restart(i, c.target)[0],
-                                                                              False)
-        for i in range(seeds):
-            for key, run in runs.items():
-                out = [run(i) for _ in range(REPEATS)]
-                found.setdefault(key, []).append(min(o[0] for o in out))
-                colliding[key] = colliding.get(key, 0) + int(any(o[1] for o in out))
-    for key, first in found.items():
-        t = np.array(first)
-        ok = np.isfinite(t)
-        table.add(scene=f"narrow slots ({len(cases)} cases)", chain="3 links", tolerance=1e-3,
-                  solver=key, targets=len(t),
-                  success_5ms_pct=100 * float(np.mean(t <= budget)),
-                  median_ms_solved=median(t[ok]) * 1e3 if ok.any() else float("nan"),
-                  median_cpu_ms=median(np.minimum(t, budget)) * 1e3,
-                  colliding=colliding[key],
-                  free_fraction_range=f"{min(fractions):.3f}-{max(fractions):.3f}",
-                  issue_target=">= 99 % within 5 ms, median <= 1 ms, 0 colliding"
-                  if key == "pfik" else "")
+                runs["pfik" if method == "pfik" else 'pfik method="paper"'] = run
+            if rtb is not None:
+                restart = _with_restarts(rtb, chain, zero, 1e-3, budget, referee)
+
+                def restarts(i: int, restart: Callable = restart) -> tuple[float, bool, int]:
+                    first, _, starts = restart(i, c.target)
+                    return first, False, starts
+
+                runs["rtb ik_LM (C++) + restarts"] = restarts
+            for i in range(seeds):
+                for key, run in runs.items():
+                    out = [run(i) for _ in range(REPEATS)]
+                    found.setdefault(key, []).append(min(o[0] for o in out))
+                    colliding[key] = colliding.get(key, 0) + int(any(o[1] for o in out))
+                    iterations.setdefault(key, []).append(out[0][2])
+        name = "spread over 0.5-10 %" if spread else "cases()"
+        for key, first in found.items():
+            t = np.array(first)
+            ok = np.isfinite(t)
+            work = "mean_starts" if key.startswith("rtb") else "mean_iterations"
+            table.add(scene=f"narrow slots ({len(cases)} cases, {name})", chain="3 links",
+                      tolerance=1e-3, solver=key, targets=len(t),
+                      success_5ms_pct=100 * float(np.mean(t <= budget)),
+                      median_ms_solved=median(t[ok]) * 1e3 if ok.any() else float("nan"),
+                      median_cpu_ms=median(np.minimum(t, budget)) * 1e3,
+                      colliding=colliding[key], **{work: float(np.mean(iterations[key]))},
+                      free_fraction_range=f"{min(fractions):.3f}-{max(fractions):.3f}",
+                      issue_target=">= 99 % within 5 ms, median <= 1 ms, 0 colliding"
+                      if key == "pfik" else "")
 
 
 def planner_stage(table: Table, m: int) -> None:
@@ -559,7 +575,15 @@ def main(quick: bool = False) -> None:
         "free_fraction_range column), 20 seeds each, straight start, tolerance 1e-3, "
         "5 ms of the thread's CPU per target; pfik's solves may run 500 iterations, the time to "
         "a free answer counts; colliding = answers the shapely referee finds in collision; "
-        "rtb ik_LM restarts from uniformly random poses and is re-checked by the same referee",
+        "rtb ik_LM restarts from uniformly random poses and is re-checked by the same referee; "
+        "the cases of cases() lie in 1.1-9.9 % (15 of 16 above 4 %), so a second set, "
+        "cases(spread=True), has four cases in each of four bins from 0.5 % to 10 % (pfik and "
+        "rtb only)",
+        "narrow slots, pfik: in clutter, while every particle of a cloud is farther than "
+        "0.2 reach from the target, the particles are put on the target's family of exact "
+        "solutions, stratified over it (pfik.ik.proposals.SelfMotion), and one checker call "
+        "tests the batch; the closed-end target is then found when a batch hits the free "
+        "stretch, about 25 f per iteration for a free fraction f",
         f"ikpy is slow: it ran on the first {n_slow} targets (free) / {n_slow // 2} (cluttered)",
         "robotics-toolbox: one search from the zero pose (slimit=1) in free space; "
         "tol = 0.5 (tol/2)^2 as its residual is 0.5 |e|^2",

@@ -33,12 +33,15 @@ and when those collide -- a target at the end of a narrow slot, say -- the
 filter keeps proposing them. These samples cover the family instead: each
 cloud's rows get *stratified* values :math:`u_k = (k + U_k) / K` (``K`` rows,
 ``U_k`` uniform), mapped onto the two arcs of :math:`\alpha` times the two
-elbows, so one batch of particles is spread evenly over all the exact
-solutions and one collision-checker call tests them together. A free stretch
-of the family of measure ``f`` of the whole is hit by each batch with
-probability about ``min(1, K f)``. This is an engineering addition to the
-paper's filter, not part of it; the ``"pfik"`` preset uses it in clutter
-only (:func:`pfik.ik.presets.compose`).
+elbows (:math:`u < 1/2`: last joint at :math:`+\arccos`, elbow up; else
+down), so one batch of particles is spread evenly, in the base heading, over
+all the exact solutions, and one collision-checker call tests them together.
+A free stretch of measure ``f`` of the whole family is hit by each batch with
+probability about ``min(1, K f)``. Joint limits are not part of the family:
+the predict stage clips a sampled pose into them, and it may then miss the
+target. This is an engineering addition to the paper's filter, not part of
+it; the ``"pfik"`` preset uses it in clutter only, while a cloud is far from
+its target (:func:`pfik.ik.presets.compose`).
 
 Examples
 --------
