@@ -114,7 +114,7 @@ def test_make_filters_builds_one_filter_per_clearance_level_then_the_exact_one(s
     assert filters[-1].filter.checker is checker
     assert len(make_filters(scene, checker, replace(params, clearance=0.0))) == 1
     # The presets of pfik.ik.presets: the paper's random walk alone, or pfik's guided mix.
-    from pfik.ik.proposals import Guided, RandomWalk
+    from pfik.ik.proposals import Guided, RandomWalk, SelfMotion
 
     paper = make_filters(scene, checker, replace(params, method="paper"))
     for f in paper:
@@ -122,7 +122,9 @@ def test_make_filters_builds_one_filter_per_clearance_level_then_the_exact_one(s
         assert spec.proposals == ((1.0, RandomWalk(params.sigma, adaptive=False)),)
         assert (spec.ess_threshold, spec.patience, spec.start_scale) == (0.5, None, np.inf)
     (frac, move), _ = filters[0].filter.spec.proposals
-    assert isinstance(move, Guided) and frac == 0.75 and filters[0].filter.n_particles == 25
+    # (with a checker, the guided move is wrapped by the self-motion sampler, for far clouds)
+    assert isinstance(move, SelfMotion) and isinstance(move.otherwise, Guided)
+    assert frac == 0.75 and filters[0].filter.n_particles == 25
 
 
 def test_the_paper_method_plans_free_motions(scenes):
