@@ -212,6 +212,8 @@ class SelfMotion:
             return self.otherwise(view, rows, rng)
         mine = rows[pick]
         ok, steps = self_motion_steps(view, mine, stratified(view, mine, rng.random(mine.size)))
+        if mine.size == rows.size and ok.all():  # a far cloud of three links: every row
+            return Move(rows, steps)
         out = np.zeros((rows.size, view.theta.shape[1]))
         sigma = None
         chosen = pick.nonzero()[0][ok]
