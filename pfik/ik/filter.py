@@ -114,6 +114,11 @@ class ParticleFilterIK(Stepping):
         (:mod:`~pfik.ik.proposals.fold`); ``None`` never. Default 0.2.
     self_collision : bool
         For a checker built from ``obstacles``: reject non-adjacent links touching.
+    self_motion : float or None
+        With a collision checker and the fold: while all particles are
+        farther than ``fold * reach`` from the target, this share of them
+        samples its whole family of exact solutions
+        (:class:`~pfik.ik.proposals.SelfMotion`); ``None`` never. Default 1.
     proposals : sequence of (float, Proposal), optional
         The predict stage's moves with their mixing fractions (summing to 1),
         instead of the ones ``guided``, ``adaptive``, ``damping``, ``swing``
@@ -158,13 +163,16 @@ class ParticleFilterIK(Stepping):
         self_collision: bool = True,
         proposals: Sequence[tuple[float, Proposal]] | None = None,
         direct: bool | None = None,
+        self_motion: float | None = 1.0,
     ) -> None:
+        feasibility = Feasibility(chain, checker, bounds, obstacles, self_collision)
         self.spec = filter_spec(
             chain, n_particles=n_particles, sigma=sigma, resampling=resampling,
             ess_threshold=ess_threshold, guided=guided, adaptive=adaptive,
             start_scale=start_scale, damping=damping, patience=patience, swing=swing,
-            fold=fold, proposals=proposals, direct=direct)
-        self.feasibility = Feasibility(chain, checker, bounds, obstacles, self_collision)
+            fold=fold, proposals=proposals, direct=direct, self_motion=self_motion,
+            clutter=feasibility.checker is not None)
+        self.feasibility = feasibility
         # The stepping methods' cloud (never read by solve()).
         self.cloud: Cloud | None = None
         self.target: FloatArray | None = None

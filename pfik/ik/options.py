@@ -81,6 +81,8 @@ def filter_spec(
     fold: float | None = 0.2,
     proposals: Sequence[tuple[float, Proposal]] | None = None,
     direct: bool | None = None,
+    self_motion: float | None = None,
+    clutter: bool = True,
 ) -> FilterSpec:
     """The :class:`FilterSpec` of :class:`pfik.ik.ParticleFilterIK`'s options (see there)."""
     if not isinstance(chain, Chain):
@@ -109,7 +111,8 @@ def filter_spec(
     elif not isinstance(direct, bool | np.bool_):
         raise ValueError(f"direct: expected True, False or None, got {direct!r}")
     if proposals is None:
-        proposals = compose(sigma, guided, adaptive, damping, swing, fold)
+        proposals = compose(sigma, guided, adaptive, damping, swing, fold, self_motion,
+                            clutter=clutter)
     proposals = tuple((float(f), p) for f, p in proposals)
     total = sum(f for f, _ in proposals)
     if not proposals or any(not f > 0 for f, _ in proposals) or abs(total - 1.0) > 1e-9:
