@@ -325,8 +325,10 @@ class PlanResult:
         (``plan(..., record=True)``; ``None`` otherwise).
     found_by : str or None
         Which method found the returned path: ``"particle_filter"`` (the
-        paper's method) or ``"ompl:RRTConnect"`` (the joint-space fallback);
-        ``None`` when not reached.
+        paper's method) or ``"ompl:RRTConnect"`` (the joint-space fallback),
+        prefixed by ``"withdraw+"`` when the arm was first drawn out of a
+        passage along its own body (``plan(..., withdraw=True)``,
+        :mod:`pfik.planning.withdraw`); ``None`` when not reached.
     """
 
     scene: Scene
