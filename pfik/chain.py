@@ -41,7 +41,7 @@ def wrap_angles(theta: ArrayLike) -> FloatArray:
 
 
 class Kinematics(NamedTuple):
-    """Where every link of a batch of configurations is, as complex numbers.
+    r"""Where every link of a batch of configurations is, as complex numbers.
 
     A point ``(x, y)`` of the plane is ``x + iy``; ``.real`` and ``.imag``
     give the coordinates (scene units, or whatever unit the lengths were in).
@@ -52,9 +52,9 @@ class Kinematics(NamedTuple):
         Absolute heading of every link, radians (the running sum of the
         relative joint angles, not wrapped).
     heading : (..., n) complex ndarray
-        ``exp(i phi)``: the unit vector along every link.
+        :math:`e^{i\varphi}`: the unit vector along every link.
     joints : (..., n + 1) complex ndarray
-        Joint positions from the base ``x_0`` to the end-effector ``x_n``.
+        Joint positions from the base :math:`x_0` to the end-effector :math:`x_n`.
     """
 
     phi: FloatArray
@@ -330,9 +330,9 @@ class Chain:
         return np.stack((-offset.imag, offset.real), axis=-2)
 
     def link_lever_arms(self) -> FloatArray:
-        """Upper bound on the distance from joint ``j`` to any point of link ``i``.
+        r"""Upper bound on the distance from joint ``j`` to any point of link ``i``.
 
-        Returns ``(n, n)`` with entry ``[j, i] = sum(lengths[j:i + 1])`` for ``j <= i``
+        Returns ``(n, n)`` with entry :math:`[j, i] = \sum_{k=j}^{i} l_k` for :math:`j \le i`
         and 0 otherwise. Turning joint ``j`` by ``d`` radians moves a point of link
         ``i`` by at most ``lever[j, i] * |d|`` scene units; the swept-motion check
         uses this bound.

@@ -42,9 +42,9 @@ IntArray = NDArray[np.int64]
 
 
 class LinkPoses(NamedTuple):
-    """Links of ``N`` configurations in the working frame, each array ``(N, n)``.
+    r"""Links of ``N`` configurations in the working frame, each array ``(N, n)``.
 
-    Points are complex numbers ``x + iy`` and headings ``e^{i phi}``; ``x``,
+    Points are complex numbers :math:`x + iy` and headings :math:`e^{i\varphi}`; ``x``,
     ``y``, ``c``, ``s`` are their real and imaginary parts. For the small
     batches of a particle filter numpy's per-call overhead is what costs, and
     complex arithmetic does the work of two real arrays in one call.
