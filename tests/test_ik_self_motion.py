@@ -154,9 +154,11 @@ def test_pfik_finds_a_free_solution_deep_in_narrow_slots(slot_cases):
 
 
 def test_stepping_by_hand_equals_solve_in_a_slot(slot_cases):
-    # The self-motion path of the predict stage, stepped by hand, bit for bit.
+    # The self-motion path of the predict stage, stepped by hand, bit for bit
+    # (stage 0 off: its sweep would answer these targets before any cloud).
     case = slot_cases[1]
-    pf = ParticleFilterIK.from_preset("pfik", ARM, obstacles=case.obstacles, bounds=slots.BOUNDS)
+    pf = ParticleFilterIK.from_preset("pfik", ARM, obstacles=case.obstacles, bounds=slots.BOUNDS,
+                                      direct=False)
     spec, fac, target = pf.spec, pf.feasibility, case.target[None]
     for seed in range(4):
         res = pf.solve(case.target, initial=np.zeros(3), tolerance=1e-3, max_iterations=50,
@@ -181,8 +183,24 @@ def test_a_batch_in_a_slot_gives_free_answers_cloud_by_cloud(slot_cases):
     case = slot_cases[0]
     targets = np.repeat(case.target[None], 6, axis=0)
     result = solve_ik(ARM, targets, obstacles=case.obstacles, bounds=slots.BOUNDS,
-                      tolerance=1e-3, max_iterations=100, rng=4, progress=False)
+                      tolerance=1e-3, max_iterations=100, rng=4, progress=False,
+                      direct=False)
     checker = CollisionChecker(ARM, case.obstacles, slots.BOUNDS)
     assert result.success.all()
     assert not checker.in_collision(result.configurations).any()
     assert len({tuple(np.round(q, 6)) for q in result.configurations}) > 1
+
+
+def test_stage_0_sweeps_the_family_where_every_fold_collides(slot_cases):
+    # Round 3 of stage 0: the same batch is answered before any cloud, with no
+    # iteration and no draw, by the free solution nearest the start -- the same one
+    # for every copy of the target -- and the referee agrees it is free.
+    case = slot_cases[0]
+    targets = np.repeat(case.target[None], 3, axis=0)
+    result = solve_ik(ARM, targets, obstacles=case.obstacles, bounds=slots.BOUNDS,
+                      tolerance=1e-3, max_iterations=100, rng=4, progress=False)
+    referee = IndependentChecker(Scene(bounds=slots.BOUNDS, obstacles=case.obstacles, chain=ARM,
+                                       goal=Goal(center=case.target)))
+    assert result.success.all() and (result.iterations == 0).all()
+    assert referee.free(result.configurations).all()
+    assert len({tuple(np.round(q, 9)) for q in result.configurations}) == 1

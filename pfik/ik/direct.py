@@ -13,7 +13,12 @@ them) are answers; the one nearest the start in joint space wins, as in the
 weights stage (:func:`pfik.ik.best.remember_best`). When none of them is
 feasible and a checker is given, a second round folds bent copies of the start
 (joint 1, and the last joint, turned by each of :data:`BENDS`), the nearest
-candidates checked first, :data:`CHECK_CHUNK` per checker call. A query it
+candidates checked first, :data:`CHECK_CHUNK` per checker call; and when
+those collide too (a target deep in a narrow slot), a third round sweeps the
+start's self-motion family (:func:`pfik.ik.proposals.self_motion.self_motion_steps`
+at :data:`SWEEP` evenly spaced points, both elbows: for three links every exact
+solution of the target, one in each ``1 / SWEEP`` of the family), all checked
+in one call, the one nearest the start winning. A query it
 answers ends here, with ``iterations = 0``, and no particle cloud is ever
 built; the others go on to :func:`pfik.ik.stages.initialise` with the same
 ``rng``, untouched, so the rest of the solve is exactly the filter's.
@@ -55,8 +60,9 @@ from pfik.ik.cloud import FilterSpec, FloatArray, project
 from pfik.ik.feasibility import Feasibility
 from pfik.ik.proposals import view_of
 from pfik.ik.proposals.fold import OTHER_ELBOW, fold_steps, turn_to, turn_to_one
+from pfik.ik.proposals.self_motion import self_motion_steps
 
-__all__ = ["BENDS", "Direct", "fold_start"]
+__all__ = ["BENDS", "SWEEP", "Direct", "fold_start"]
 
 _TWO_PI = 2.0 * np.pi
 
@@ -95,6 +101,10 @@ BENDS = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0]) * np.pi / 4
 
 #: Candidates checked for collision per call when one start has many (round 2).
 CHECK_CHUNK = 12
+
+#: Round 3 (when the bent copies' folds collide too): exact solutions of the
+#: target evenly spread over the start's self-motion family, all checked in one call.
+SWEEP = 128
 
 _PLAN: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]] = {}
 
@@ -177,7 +187,7 @@ def _fold_many(start: FloatArray, joints: NDArray[np.complex128], aims: NDArray[
 
 def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand: FloatArray,
             ok: NDArray[np.bool_], aims: complex | NDArray[np.complex128], tolerance: float,
-            dist: FloatArray | None = None) -> Direct:
+            dist: FloatArray | None = None, chunk: int = 12) -> Direct:
     """Of candidates ``(G, K, n)`` (``ok``: where they fold), the feasible one within
     ``tolerance`` nearest each start (``dist``: squared joint-space steps, when known)."""
     g, _, m = cand.shape
@@ -202,13 +212,13 @@ def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand:
         passes = feasibility.cheap(cand[idx], forward_kinematics(cand[idx], lengths, base))
         sub = passes.nonzero()[0]
         if feasibility.checker is not None and sub.size:
-            if g == 1 and sub.size > CHECK_CHUNK:
+            if g == 1 and sub.size > chunk:
                 # One start, many candidates (round 2): the nearest first, a chunk
                 # at a time; those after the first free one cannot win.
                 sub = sub[np.argsort(dist[idx][sub], kind="stable")]
                 passes[:] = False
-                for lo in range(0, sub.size, CHECK_CHUNK):
-                    part = sub[lo:lo + CHECK_CHUNK]
+                for lo in range(0, sub.size, chunk):
+                    part = sub[lo:lo + chunk]
                     passes[part] = ~feasibility.collides(cand[idx][part])
                     if np.count_nonzero(passes[part]):
                         break
@@ -251,6 +261,28 @@ def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
         cand[lost], ok[lost] = steps.reshape(-1, k, m), ok2.reshape(-1, k)
     return _answer(spec, feasibility, start, cand.reshape(g, b * k, m), ok.reshape(g, b * k),
                    aims[:, None], tolerance)
+
+
+def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
+           aims: NDArray[np.complex128], tolerance: float) -> Direct:
+    """Round 3: :data:`SWEEP` exact solutions spread evenly over each start's family.
+
+    The self-motion family of :mod:`pfik.ik.proposals.self_motion` at the
+    midpoints ``u = (k + 1/2) / SWEEP`` (no random draw): for three links the
+    target's whole family of solutions, in the base heading, both elbows; a
+    free stretch of at least ``1 / SWEEP`` of it is always hit. One checker
+    call tests them all (they are many and most collide, where this round runs).
+    """
+    g, m = start.shape
+    copies = np.repeat(start, SWEEP, axis=0)
+    aim = np.repeat(aims, SWEEP)
+    kin = forward_kinematics(copies, spec.chain.lengths, spec.base)
+    view = view_of(copies, kin, spec.base, aim, spec.reach)
+    u = np.tile((np.arange(SWEEP) + 0.5) / SWEEP, g)
+    ok, steps = self_motion_steps(view, np.arange(g * SWEEP), u)
+    cand = (copies + steps).reshape(g, SWEEP, m)
+    return _answer(spec, feasibility, start, cand, ok.reshape(g, SWEEP), aims[:, None],
+                   tolerance, chunk=SWEEP)
 
 
 def fold_start(
@@ -318,4 +350,15 @@ def fold_start(
     found[rows], theta[rows], ee[rows], error[rows] = (more.found, more.theta, more.end_effector,
                                                        more.error)
     chosen[rows] = np.where(more.found, more.chosen + k, -1)
+    if m >= 3 and not found.all():
+        # The bent copies' folds collide too: sweep the family itself before any cloud.
+        rows = (~found).nonzero()[0] if far_clouds is None else (far_clouds & ~found).nonzero()[0]
+        if rows.size:
+            swept = _swept(spec, feasibility, start[rows], aims[rows], tolerance)
+            offset = cand.shape[1]
+            cand = np.concatenate((cand, np.full((g, SWEEP, m), np.nan)), axis=1)
+            cand[rows, offset:] = swept.candidates
+            found[rows], theta[rows], ee[rows], error[rows] = (
+                swept.found, swept.theta, swept.end_effector, swept.error)
+            chosen[rows] = np.where(swept.found, swept.chosen + offset, -1)
     return Direct(found, theta, ee, error, cand, chosen)
