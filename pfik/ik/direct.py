@@ -187,7 +187,7 @@ def _fold_many(start: FloatArray, joints: NDArray[np.complex128], aims: NDArray[
 
 def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand: FloatArray,
             ok: NDArray[np.bool_], aims: complex | NDArray[np.complex128], tolerance: float,
-            dist: FloatArray | None = None, chunk: int = 12) -> Direct:
+            dist: FloatArray | None = None, chunk: int = CHECK_CHUNK) -> Direct:
     """Of candidates ``(G, K, n)`` (``ok``: where they fold), the feasible one within
     ``tolerance`` nearest each start (``dist``: squared joint-space steps, when known)."""
     g, _, m = cand.shape
