@@ -102,7 +102,7 @@ def cases(quick: bool) -> list[tuple[str, int]]:
 
 def main(quick: bool = False) -> None:
     seeds = range(1 if quick else 10)
-    ompl_seeds = range(1 if quick else 2)
+    ompl_seeds = range(1 if quick else 10)
     fallback_cap = 2.0 if quick else 5.0
     ompl_cap = 2.0 if quick else 5.0
     table = Table("hard", "Hard scenes: pfik (withdrawal, filter, then OMPL fallback) vs OMPL "
