@@ -1,4 +1,4 @@
-"""Inverse kinematics, in the style of TRAC-IK's protocol (GUIDE section 4).
+"""Inverse kinematics, in the style of TRAC-IK's protocol (Beeson & Ames, Humanoids 2015).
 
 Random reachable targets (end-effectors of uniformly random configurations),
 every solve starting from the zero pose (singular for a planar chain), at
@@ -11,7 +11,7 @@ targets:
 * ikpy's ``inverse_kinematics`` (scipy least squares);
 * robotics-toolbox's ``ikine_LM`` (Python) and ``ik_LM`` (C++), position-only
   mask, one search from the zero pose, ``tol = tol_d**2 / 2`` (its tolerance
-  bounds ``0.5 |e|^2``, GUIDE section 1);
+  bounds the residual ``0.5 |e|^2``, as its documentation defines ``ik_LM``'s ``tol``);
 * a damped-least-squares loop in numpy, the reference a user would write.
 
 In the cluttered scene the peers get what a user without pfik would do:
@@ -571,7 +571,7 @@ def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
         f"2-core machine with other jobs running (load average {load[0]:.1f} / {load[1]:.1f} / "
         f"{load[2]:.1f} over 1 / 5 / 15 min at the end of the run): compare solvers by their "
         "ratio, e.g. to the numpy DLS reference, measured at 0.12 ms on an idle machine "
-        "(GUIDE section 2); the free-space verdicts use the CPU time, and in free space too "
+        "(the same loop, alone on this kind of machine); the free-space verdicts use the CPU time, and in free space too "
         "the solvers take turns target by target, so that a burst of other jobs hits them alike",
         "pfik's solves from the zero pose: stage 0 of the \"pfik\" preset (pfik.ik.direct) "
         "folds the start pose itself in closed form, every joint and both elbows (and, when all "

@@ -92,7 +92,7 @@ def test_jacobian_matches_central_differences(ls, data):
 
 
 def test_jacobian_is_singular_at_the_stretched_pose():
-    # GUIDE: the all-zero pose has a rank-1 position Jacobian
+    # At the all-zero pose every joint moves the end-effector across the arm: rank 1
     assert np.linalg.matrix_rank(Chain([1.0, 0.8, 0.6]).jacobian([0, 0, 0])) == 1
 
 

@@ -31,7 +31,7 @@ def _short_weights(seed: int, n: int = 25, total: float = 0.999) -> np.ndarray:
 
 
 def test_raw_filterpy_indexes_past_the_end_and_the_wrapper_does_not():
-    # GUIDE section 1: weights summing a little below 1 make filterpy's
+    # Weights summing a little below 1 (rounding) make filterpy's
     # systematic and stratified schemes raise IndexError for some seeds.
     failures = 0
     saved = np.random.get_state()
