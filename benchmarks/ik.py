@@ -571,7 +571,8 @@ def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
         f"2-core machine with other jobs running (load average {load[0]:.1f} / {load[1]:.1f} / "
         f"{load[2]:.1f} over 1 / 5 / 15 min at the end of the run): compare solvers by their "
         "ratio, e.g. to the numpy DLS reference, measured at 0.12 ms on an idle machine "
-        "(the same loop, alone on this kind of machine); the free-space verdicts use the CPU time, and in free space too "
+        "(the same loop, alone on this kind of machine); the free-space verdicts use the CPU "
+        "time, and in free space too "
         "the solvers take turns target by target, so that a burst of other jobs hits them alike",
         "pfik's solves from the zero pose: stage 0 of the \"pfik\" preset (pfik.ik.direct) "
         "folds the start pose itself in closed form, every joint and both elbows (and, when all "
