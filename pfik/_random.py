@@ -30,10 +30,26 @@ def as_generator(rng: RNGLike) -> np.random.Generator:
     """
     if isinstance(rng, np.random.Generator):
         return rng
-    if rng is None or is_integer(rng):
-        if rng is not None and rng < 0:
+    return np.random.default_rng(check_rng(rng))
+
+
+def check_rng(rng: RNGLike) -> RNGLike:
+    """``rng`` when it is ``None``, a seed ``>= 0`` or a Generator; else the error naming it.
+
+    For entry points that make a Generator only when they need one (making
+    it costs tens of microseconds).
+
+    Examples
+    --------
+    >>> check_rng(3)
+    3
+    """
+    if rng is None or isinstance(rng, np.random.Generator):
+        return rng
+    if is_integer(rng):
+        if rng < 0:
             raise ValueError(f"rng: expected a seed >= 0, got {rng!r}")
-        return np.random.default_rng(rng)
+        return rng
     raise TypeError(f"rng: expected None, an int seed or a numpy.random.Generator, got {rng!r}")
 
 

@@ -30,11 +30,6 @@ def scene(name: str) -> None:
     ax.tick_params(labelsize=FONT_SIZE)
 
 
-def scenes() -> list[str]:
-    """The names of the bundled scenes, in the order the gallery shows them."""
-    return bundled_scenes()
-
-
 def _drawer(name: str) -> Callable[[], None]:
     """A function of no arguments drawing ``name``: the plot directive calls one by name."""
 

@@ -340,7 +340,22 @@ def fold_start(
         return hit
     # Every fold of the start collides: try bent copies of it before any cloud.
     rows = again.nonzero()[0]
-    more = _bent(spec, feasibility, start[rows], aims[rows], tolerance)
+    hit = _merge(hit, rows, _bent(spec, feasibility, start[rows], aims[rows], tolerance))
+    again &= ~hit.found
+    if m >= 3 and np.count_nonzero(again):
+        # The bent copies' folds collide too: sweep the family itself before any cloud.
+        rows = again.nonzero()[0]
+        hit = _merge(hit, rows, _swept(spec, feasibility, start[rows], aims[rows], tolerance))
+    return hit
+
+
+def _merge(hit: Direct, rows: NDArray[np.intp], more: Direct) -> Direct:
+    """``hit`` with the answers of a later round ``more`` for its starts ``rows``.
+
+    The later round's candidates are appended after ``hit``'s (so ``chosen``
+    still indexes ``candidates``).
+    """
+    g, k, m = hit.candidates.shape
     cand = np.concatenate((hit.candidates, np.full((g, more.candidates.shape[1], m), np.nan)),
                           axis=1)
     cand[rows, k:] = more.candidates
@@ -350,15 +365,4 @@ def fold_start(
     found[rows], theta[rows], ee[rows], error[rows] = (more.found, more.theta, more.end_effector,
                                                        more.error)
     chosen[rows] = np.where(more.found, more.chosen + k, -1)
-    if m >= 3 and not found.all():
-        # The bent copies' folds collide too: sweep the family itself before any cloud.
-        rows = (~found).nonzero()[0] if far_clouds is None else (far_clouds & ~found).nonzero()[0]
-        if rows.size:
-            swept = _swept(spec, feasibility, start[rows], aims[rows], tolerance)
-            offset = cand.shape[1]
-            cand = np.concatenate((cand, np.full((g, SWEEP, m), np.nan)), axis=1)
-            cand[rows, offset:] = swept.candidates
-            found[rows], theta[rows], ee[rows], error[rows] = (
-                swept.found, swept.theta, swept.end_effector, swept.error)
-            chosen[rows] = np.where(swept.found, swept.chosen + offset, -1)
     return Direct(found, theta, ee, error, cand, chosen)

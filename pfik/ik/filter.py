@@ -42,11 +42,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from pfik._random import RNGLike, as_generator
-from pfik._validate import is_integer
+from pfik._random import RNGLike, as_generator, check_rng
 from pfik.chain import Chain
 from pfik.ik import stages
 from pfik.ik.cloud import Cloud, FloatArray
+from pfik.ik.direct import Direct
 from pfik.ik.feasibility import Checker, Feasibility
 from pfik.ik.options import as_vector, check_limits, filter_spec, fraction
 from pfik.ik.presets import preset_options
@@ -271,18 +271,13 @@ class ParticleFilterIK(Stepping):
         n = self.chain.n_links
         theta0 = np.zeros(n) if initial is None else as_vector(initial, "initial", n)
         records: list[IterationRecord] | None = [] if history else None
-        if not (rng is None or isinstance(rng, np.random.Generator)
-                or (is_integer(rng) and rng >= 0)):
-            as_generator(rng)  # its error; a generator is made only when a cloud needs it (run)
+        check_rng(rng)  # a generator is made only when a cloud needs one
         aims, starts = tgt[None], theta0[None]
-        if self.spec.direct is not None and max_iterations > 0 and (
-                deadline is None or time.perf_counter() <= deadline):  # stage 0, as in run()
-            hit = stages.fold_start(self.spec, self.feasibility, starts, aims, tolerance,
-                                    self.spec.direct)
-            if hit.found[0]:
-                if records is not None:
-                    records.append(direct_record(hit, tgt, self.feasibility, self.spec))
-                return direct_result(hit, tgt, time.perf_counter() - t0, records)
+        hit = self._stage_zero(starts, aims, tolerance, max_iterations, deadline)
+        if hit is not None and hit.found[0]:  # answered before any cloud: straight to a result
+            if records is not None:
+                records.append(direct_record(hit, tgt, self.feasibility, self.spec))
+            return direct_result(hit, tgt, time.perf_counter() - t0, records)
         out = self.iterate(aims, starts, tolerance, max_iterations, as_generator(rng), records,
                            deadline)
         result = self.result_of(out, 0, tgt, tolerance, time.perf_counter() - t0, records)
@@ -310,13 +305,8 @@ class ParticleFilterIK(Stepping):
         ``rng`` becomes a generator only then. ``records`` (``G = 1`` only)
         collects an :class:`IterationRecord` per iteration.
         """
-        if self.spec.direct is None or max_iterations == 0 or (
-                deadline is not None and time.perf_counter() > deadline):
-            return self.iterate(targets, starts, tolerance, max_iterations, as_generator(rng),
-                                records, deadline)
-        hit = stages.fold_start(self.spec, self.feasibility, starts, targets, tolerance,
-                                self.spec.direct)
-        if not np.count_nonzero(hit.found):  # (cheaper than .any() on one flag)
+        hit = self._stage_zero(starts, targets, tolerance, max_iterations, deadline)
+        if hit is None or not np.count_nonzero(hit.found):  # (cheaper than .any() on one flag)
             return self.iterate(targets, starts, tolerance, max_iterations, as_generator(rng),
                                 records, deadline)
         if records is not None:
@@ -327,6 +317,15 @@ class ParticleFilterIK(Stepping):
             out.put(rest, self.iterate(targets[rest], starts[rest], tolerance, max_iterations,
                                        as_generator(rng), records, deadline))
         return out
+
+    def _stage_zero(self, starts: FloatArray, targets: FloatArray, tolerance: float,
+                    max_iterations: int, deadline: float | None) -> Direct | None:
+        """Stage 0's answers, or None where the filter has none or may not run it now."""
+        if self.spec.direct is None or max_iterations == 0 or (
+                deadline is not None and time.perf_counter() > deadline):
+            return None
+        return stages.fold_start(self.spec, self.feasibility, starts, targets, tolerance,
+                                 self.spec.direct)
 
     def iterate(
         self,

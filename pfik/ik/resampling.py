@@ -96,14 +96,17 @@ class _Schemes(MutableMapping[str, Scheme]):
     def __delitem__(self, name: str) -> None:
         del self._loaded()[name]
 
+    def _names(self) -> dict[str, Scheme] | tuple[str, ...]:
+        return SCHEME_NAMES if self._functions is None else self._functions
+
     def __iter__(self) -> Iterator[str]:
-        return iter(self._functions if self._functions is not None else SCHEME_NAMES)
+        return iter(self._names())
 
     def __len__(self) -> int:
-        return len(self._functions) if self._functions is not None else len(SCHEME_NAMES)
+        return len(self._names())
 
     def __contains__(self, name: object) -> bool:
-        return name in (self._functions if self._functions is not None else SCHEME_NAMES)
+        return name in self._names()
 
 
 #: filterpy's resampling functions by name (filterpy is imported on first lookup).
