@@ -26,7 +26,7 @@ from pfik._random import RNGLike, as_generator
 from pfik._validate import as_finite_array
 from pfik.ik.filter import ParticleFilterIK
 from pfik.ik.options import as_vector, check_limits
-from pfik.ik.result import REASON_CODES, BatchResult, IterationRecord
+from pfik.ik.result import REASON_CODES, BatchResult, IterationRecord, miss_reason
 from pfik.ik.stages import wrap_exact
 
 __all__ = ["CHUNK", "PROGRESS_FROM", "solve_batch"]
@@ -97,7 +97,7 @@ def solve_batch(
         error[lo:hi] = res.best_error
         iterations[lo:hi] = res.iterations
         for i in np.flatnonzero(~(res.best_error <= tolerance)).tolist():
-            code[lo + i] = _CODE[pf.reason(res, i, chunk[i], tolerance)]
+            code[lo + i] = _CODE[miss_reason(res, i, chunk[i], tolerance, pf.feasibility)]
         if report and (time.perf_counter() >= next_report or hi == m):
             next_report = time.perf_counter() + 1.0
             print(f"solve_ik: {hi}/{m} targets ({100 * hi / m:.0f} %), "

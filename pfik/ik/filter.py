@@ -58,6 +58,7 @@ from pfik.ik.result import (
     direct_record,
     direct_result,
     iteration_record,
+    outcome_result,
 )
 from pfik.ik.stepping import Stepping
 
@@ -280,7 +281,8 @@ class ParticleFilterIK(Stepping):
             return direct_result(hit, tgt, time.perf_counter() - t0, records)
         out = self.iterate(aims, starts, tolerance, max_iterations, as_generator(rng), records,
                            deadline)
-        result = self.result_of(out, 0, tgt, tolerance, time.perf_counter() - t0, records)
+        result = outcome_result(out, 0, tgt, tolerance, time.perf_counter() - t0,
+                                self.feasibility, records)
         if (deadline is not None and not result.success and result.iterations < max_iterations
                 and time.perf_counter() > deadline):
             result = dataclasses.replace(result, reason="time_limit")
@@ -388,27 +390,3 @@ class ParticleFilterIK(Stepping):
         if active.size:
             out.store(active, cloud)
         return out
-
-    def result_of(self, out: Outcome, i: int, target: FloatArray, tolerance: float,
-                  elapsed: float, records: list[IterationRecord] | None = None) -> IKResult:
-        """Cloud ``i`` of a :meth:`run` as an :class:`IKResult`."""
-        err = float(out.best_error[i])
-        success = err <= tolerance
-        ee = out.best_end_effector[i]
-        best = stages.wrap_exact(out.best[i])
-        if out.answered is not None and out.answered[i]:  # stage 0: no cloud, the one pose
-            particles, weights = best[None].copy(), np.ones(1)
-        else:
-            particles, weights = out.particles[i].copy(), out.weights[i].copy()
-        return IKResult(configuration=best, end_effector=np.array([ee.real, ee.imag]), error=err,
-                        iterations=int(out.iterations[i]), success=bool(success),
-                        reason=self.reason(out, i, target, tolerance), elapsed=elapsed,
-                        target=target, history=records, particles=particles, weights=weights)
-
-    def reason(self, out: Outcome, i: int, target: FloatArray, tolerance: float) -> str | None:
-        """Why cloud ``i`` of a :meth:`run` missed ``target`` (``None``: it did not)."""
-        if not out.has_best[i]:
-            return "no_feasible_pose"
-        if out.best_error[i] <= tolerance:
-            return None
-        return self.feasibility.unreachable_reason(target, tolerance)

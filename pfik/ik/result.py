@@ -35,6 +35,8 @@ __all__ = [
     "direct_record",
     "direct_result",
     "iteration_record",
+    "miss_reason",
+    "outcome_result",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -344,3 +346,33 @@ def iteration_record(cloud: Cloud, iteration: int, target: FloatArray, feasibili
         mutated=0 if after is None else int(after.mutated[0]), best=best[0],
         best_error=float(err[0]),
     )
+
+
+def miss_reason(out: Outcome, i: int, target: FloatArray, tolerance: float,
+                feasibility: Any) -> str | None:
+    """Why cloud ``i`` of an outcome missed ``target`` (``None``: it did not).
+
+    A key of :data:`REASONS`; ``feasibility`` (a :class:`pfik.ik.feasibility.Feasibility`)
+    tells an unreachable target from one the iterations did not reach.
+    """
+    if not out.has_best[i]:
+        return "no_feasible_pose"
+    if out.best_error[i] <= tolerance:
+        return None
+    return feasibility.unreachable_reason(target, tolerance)
+
+
+def outcome_result(out: Outcome, i: int, target: FloatArray, tolerance: float, elapsed: float,
+                   feasibility: Any, records: list[IterationRecord] | None = None) -> IKResult:
+    """Cloud ``i`` of an outcome (:meth:`pfik.ik.ParticleFilterIK.run`) as an :class:`IKResult`."""
+    err = float(out.best_error[i])
+    ee = out.best_end_effector[i]
+    best = stages.wrap_exact(out.best[i])
+    if out.answered is not None and out.answered[i]:  # stage 0: no cloud, the one pose
+        particles, weights = best[None].copy(), np.ones(1)
+    else:
+        particles, weights = out.particles[i].copy(), out.weights[i].copy()
+    return IKResult(configuration=best, end_effector=np.array([ee.real, ee.imag]), error=err,
+                    iterations=int(out.iterations[i]), success=bool(err <= tolerance),
+                    reason=miss_reason(out, i, target, tolerance, feasibility), elapsed=elapsed,
+                    target=target, history=records, particles=particles, weights=weights)
