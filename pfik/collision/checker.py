@@ -49,6 +49,7 @@ from shapely.geometry import Polygon
 
 from pfik.chain import Chain
 from pfik.collision._geometry import WORKING_SIZE
+from pfik.collision.batch import candidates, collides, configurations, narrow, out_of_bounds, self_hits
 from pfik.collision.link_model import LinkModel, LinkPoses
 from pfik.collision.results import Contact, ContactReport, MotionCheck
 from pfik.collision.swept import advance
@@ -60,11 +61,6 @@ BoolArray = NDArray[np.bool_]
 
 #: Default contact band, as a fraction of the scene size.
 DEFAULT_TOLERANCE = 1e-9
-
-#: Broad phase: above this many bounding-box candidates, a projection test in
-#: numpy prunes them before fcl (below it, fcl's ~1 us per pair is cheaper than
-#: numpy's fixed overhead).
-_PROJECT_ABOVE = 32
 
 
 class CollisionChecker:
@@ -233,131 +229,7 @@ class CollisionChecker:
     # -- input --------------------------------------------------------------
     def _configurations(self, theta: ArrayLike, name: str = "theta") -> tuple[FloatArray, tuple]:
         """Validate ``theta`` of shape ``(*batch, n)``; return it as ``(N, n)`` and the batch shape."""
-        n = self.chain.n_links
-        try:
-            arr = np.asarray(theta, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"{name}: expected joint angles (radians) of shape (N, {n}) or ({n},), "
-                f"got {theta!r}"
-            ) from None
-        if arr.ndim == 0 or arr.shape[-1] != n:
-            raise ValueError(
-                f"{name}: expected joint angles (radians) of shape (N, {n}) or ({n},), "
-                f"got shape {arr.shape}"
-            )
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(
-                f"{name}: expected finite joint angles (radians) of shape (N, {n}) or ({n},), "
-                "got non-finite values"
-            )
-        return arr.reshape(-1, n), arr.shape[:-1]
-
-    # -- the three kinds of collision ------------------------------------------
-    def _out_of_bounds(self, q: LinkPoses) -> BoolArray:
-        """``(N, n)``: link leaves ``B`` (exact: its bounding box leaves ``B``)."""
-        b = self.link_model.bounds
-        if b is None:
-            return np.zeros(q.phi.shape, dtype=bool)
-        return (q.x - q.ex < b[0]) | (q.y - q.ey < b[1]) | (q.x + q.ex > b[2]) | (q.y + q.ey > b[3])
-
-    def _self_hits(self, q: LinkPoses) -> BoolArray:
-        """``(N, pairs)``: non-adjacent grown link rectangles overlap."""
-        m = self.link_model
-        if not m.pairs.size:
-            return np.zeros((q.phi.shape[0], 0), dtype=bool)
-        # Complex numbers keep the count of numpy calls down: a point is
-        # x + iy, a heading e^{i phi}; multiplying by conj(e^{i phi}) turns a
-        # vector into the frame of that link.
-        centre = q.centre[:, m.pairs]  # (N, pairs, 2)
-        gap = centre[..., 1] - centre[..., 0]
-        # Cheap first: two links whose bounding circles are apart cannot touch.
-        near = np.abs(gap) <= m.pair_reach
-        if not near.any():
-            return near
-        heading = np.conj(q.heading[:, m.pairs])
-        local = gap[..., None] * heading  # the gap in the frame of link i, then of link k
-        turn = heading[..., 0] * np.conj(heading[..., 1])  # e^{i (phi_k - phi_i)}
-        cosd, sind = np.abs(turn.real)[..., None], np.abs(turn.imag)[..., None]
-        # Separating-axis theorem on the two rectangles: apart when the gap
-        # between centres exceeds the summed half-extents along one of the
-        # four edge normals (along and across link i, along and across link k).
-        pair_hl = m.hl[m.pairs]  # (pairs, 2) grown half lengths
-        hl_self, hl_other, hw = pair_hl, pair_hl[:, ::-1], m.hw
-        along = hl_self + hl_other * cosd + hw * sind
-        across = hw + hl_other * sind + hw * cosd
-        apart = (np.abs(local.real) > along) | (np.abs(local.imag) > across)
-        return near & ~apart.any(axis=-1)
-
-    def _candidates(self, q: LinkPoses, skip: BoolArray | None) -> tuple[NDArray[np.int64], ...]:
-        """Broad phase: ``(config, link, piece)`` index triples that may touch.
-
-        Only pairs that are provably apart are dropped, so the narrow phase
-        sees every pair that touches. Configurations marked in ``skip`` are
-        left out.
-        """
-        m = self.link_model
-        g = m.geometry
-        if g.n_pieces == 0:
-            empty = np.zeros(0, dtype=np.int64)
-            return empty, empty, empty
-        # Bounding boxes; the pieces' boxes are grown by 2 eps to cover the grown links.
-        lo, hi = m.piece_lo, m.piece_hi
-        overlap = (q.x + q.ex)[..., None] >= lo[0]
-        overlap &= (q.x - q.ex)[..., None] <= hi[0]
-        overlap &= (q.y + q.ey)[..., None] >= lo[1]
-        overlap &= (q.y - q.ey)[..., None] <= hi[1]
-        if skip is not None:
-            overlap &= ~skip[:, None, None]
-        r, i, p = np.nonzero(overlap)
-        if r.size <= _PROJECT_ABOVE:
-            return r, i, p
-        # Many pairs left: project each candidate piece on the link's own axes
-        # (along it, across it). A gap on either axis proves the pair apart,
-        # and costs less than asking fcl.
-        vx = g.vertices[p, :, 0] - q.x[r, i][:, None]
-        vy = g.vertices[p, :, 1] - q.y[r, i][:, None]
-        c, s = q.c[r, i][:, None], q.s[r, i][:, None]
-        along = vx * c + vy * s
-        across = vy * c - vx * s
-        hl = m.hl[i]
-        keep = (along.min(axis=1) <= hl) & (along.max(axis=1) >= -hl)
-        keep &= (across.min(axis=1) <= m.hw) & (across.max(axis=1) >= -m.hw)
-        return r[keep], i[keep], p[keep]
-
-    def _narrow(
-        self,
-        cand: tuple[NDArray[np.int64], ...],
-        q: LinkPoses,
-        hit: BoolArray,
-        report: BoolArray | None,
-    ) -> None:
-        """fcl narrow phase on candidate pairs; marks ``hit`` (and ``report[k, i, m]``)."""
-        rows, links, pieces = cand
-        if rows.size == 0:
-            return
-        quat, trans = LinkModel.transforms(q, rows, links)
-        owner = self.link_model.geometry.owner.tolist()
-        objs = self.link_model.geometry.objects
-        boxes = self._boxes
-        req = self._request
-        collide, new_result = fcl.collide, fcl.CollisionResult
-        last = (-1, -1)
-        for j, (k, i, p) in enumerate(zip(rows.tolist(), links.tolist(), pieces.tolist())):
-            if report is None:
-                if hit[k]:
-                    continue  # this configuration already collides
-            elif report[k, i, owner[p]]:
-                continue  # another piece of this obstacle already touches this link
-            box = boxes[i]
-            if (k, i) != last:
-                box.setQuatRotation(quat[j])
-                box.setTranslation(trans[j])
-                last = (k, i)
-            if collide(box, objs[p], req, new_result()):
-                hit[k] = True
-                if report is not None:
-                    report[k, i, owner[p]] = True
+        return configurations(theta, self.chain.n_links, name)
 
     # -- public queries ---------------------------------------------------------
     def in_collision(self, theta: ArrayLike) -> BoolArray:
@@ -389,12 +261,7 @@ class CollisionChecker:
         """
         th, batch = self._configurations(theta)
         poses = self.link_model.poses(th)
-        hit = self._out_of_bounds(poses).any(axis=1)
-        if self.link_model.pairs.size:
-            hit |= self._self_hits(poses).any(axis=1)
-        # Obstacles last, and only for configurations not already known to collide.
-        self._narrow(self._candidates(poses, hit), poses, hit, None)
-        return hit.reshape(batch)
+        return collides(self.link_model, self._boxes, self._request, poses).reshape(batch)
 
     def is_free(self, theta: ArrayLike) -> BoolArray:
         """Whether each configuration is free: the negation of :meth:`in_collision`."""
@@ -426,16 +293,17 @@ class CollisionChecker:
         th, batch = self._configurations(theta)
         n_conf, n = th.shape
         poses = self.link_model.poses(th)
-        bounds = self._out_of_bounds(poses)
+        model = self.link_model
+        bounds = out_of_bounds(model, poses)
         slf = np.zeros((n_conf, n, n), dtype=bool)
         pairs = self.link_model.pairs
         if pairs.size:
-            pair_hit = self._self_hits(poses)
+            pair_hit = self_hits(model, poses)
             slf[:, pairs[:, 0], pairs[:, 1]] = pair_hit
             slf[:, pairs[:, 1], pairs[:, 0]] = pair_hit
         obst = np.zeros((n_conf, n, len(self.obstacles)), dtype=bool)
         hit = np.zeros(n_conf, dtype=bool)
-        self._narrow(self._candidates(poses, None), poses, hit, obst)
+        narrow(model, self._boxes, self._request, candidates(model, poses, None), poses, hit, obst)
         colliding = hit | bounds.any(axis=1) | slf.any(axis=(1, 2))
         return ContactReport(
             colliding=colliding.reshape(batch),
@@ -661,9 +529,10 @@ def check_motion(
         raise ValueError(f"max_iterations: expected an integer >= 1, got {max_iterations!r}")
     a = _single(checker, theta_a, "theta_a")
     b = _single(checker, theta_b, "theta_b")
-    report = checker.contacts(a)
-    if report.colliding:
-        return MotionCheck(False, 0.0, a, report.first(), 0, "start_in_collision")
+    # in_collision gives contacts' verdict (the same broad and narrow phase,
+    # stopping at the first contact): the full report only for a blocked start.
+    if checker.in_collision(a):
+        return MotionCheck(False, 0.0, a, checker.contacts(a).first(), 0, "start_in_collision")
     return advance(checker.link_model, a, b, max_iterations=int(max_iterations))
 
 

@@ -9,13 +9,17 @@ tight spots it could not leave. Scene units.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
+import fcl
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pfik.chain import Chain
+from pfik.chain import Chain, forward_kinematics
+from pfik.collision.batch import candidates, collides, configurations, narrow, out_of_bounds, self_hits
 from pfik.collision.checker import CollisionChecker
+from pfik.collision.link_model import LinkModel
 from pfik.scene import Scene
 
 __all__ = ["ClearanceChecker"]
@@ -73,12 +77,93 @@ class ClearanceChecker:
         self.obstacles = scene.obstacles
         self._thick = CollisionChecker(thick, scene.obstacles, scene.bounds)
         self._exact = exact if exact is not None else CollisionChecker.from_scene(scene)
+        self._one_pass = _OnePass.build(self._thick, self._exact)
 
     def in_collision(self, thetas: ArrayLike) -> NDArray[np.bool_]:
         """True for each configuration of ``(N, n)`` (radians) without that room."""
         q = np.asarray(thetas, dtype=float)
+        if self._one_pass is not None:
+            return self._one_pass.in_collision(q)
         hit = np.array(self._thick.in_collision(q), dtype=bool)
         rest = ~hit
         if rest.any():
             hit[rest] = self._exact.in_collision(q[rest])
         return hit
+
+
+@dataclass(eq=False)
+class _OnePass:
+    """The two checks of :class:`ClearanceChecker` on one forward kinematics.
+
+    The answer is the thick checker's, then the exact checker's for the
+    configurations the thick one passes, bit for bit, but cheaper: when both
+    checkers share the working frame, the contact band, ``B`` and all link
+    lengths but the last (checked in :meth:`build`), then
+
+    * one forward kinematics serves both (a link's pose depends on the
+      lengths before it only, see :meth:`LinkModel.poses`);
+    * every exact link but the last lies inside its thick link, and the
+      checks of ``B`` and of two links are monotone in the link width even in
+      floating point (sums and products of the same non-negative numbers,
+      one of them larger): a configuration the thick check passes has no
+      exact link but the last outside ``B`` and no exact pair touching
+      except pairs with the last link. Only those are asked again;
+    * the obstacle test, whose fcl answers have no such guarantee where a
+      link's end merely touches (the thick and the exact link share their
+      ends), is run on the exact links exactly as
+      :meth:`CollisionChecker.in_collision` runs it, on the same batch.
+    """
+
+    thick: LinkModel
+    exact: LinkModel
+    thick_boxes: list
+    exact_boxes: list
+    request: fcl.CollisionRequest
+    last_pairs: NDArray[np.int64]
+    last_reach: NDArray[np.float64]
+
+    @classmethod
+    def build(cls, thick: CollisionChecker, exact: object) -> _OnePass | None:
+        """The one-pass check, or ``None`` when the checkers differ in more than the links."""
+        if not isinstance(exact, CollisionChecker):
+            return None
+        t, e = thick.link_model, exact.link_model
+        n = t.n_links
+        same = (
+            e.n_links == n
+            and e.frame.scale == t.frame.scale
+            and np.array_equal(e.frame.origin, t.frame.origin)
+            and e.eps == t.eps
+            and e.base == t.base
+            and np.array_equal(e.lengths[:-1], t.lengths[:-1])
+            and e.width <= t.width
+            and e.hw <= t.hw
+            and ((e.bounds is None and t.bounds is None)
+                 or (e.bounds is not None and t.bounds is not None
+                     and np.array_equal(e.bounds, t.bounds)))
+            # every exact pair but those with the last link is a thick pair
+            and {(i, k) for i, k in e.pairs.tolist() if k < n - 1}
+            <= {(i, k) for i, k in t.pairs.tolist()}
+        )
+        if not same:
+            return None
+        last = np.flatnonzero(e.pairs[:, 1] == n - 1) if e.pairs.size else np.zeros(0, np.int64)
+        return cls(t, e, t.link_boxes(), e.link_boxes(), fcl.CollisionRequest(),
+                   e.pairs[last], e.pair_reach[last])
+
+    def in_collision(self, q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        t, e = self.thick, self.exact
+        th, batch = configurations(q, t.n_links)
+        kin = forward_kinematics(th, t.lengths, t.base)
+        hit = collides(t, self.thick_boxes, self.request, t.poses(th, kin))
+        if not hit.all():
+            # The exact check on the whole batch, skipping the rows the thick
+            # one failed: the broad phase then finds the same pairs in the same
+            # order as on the rows left alone, and fcl gives the same answers.
+            poses = e.poses(None, kin)
+            # B and self-collision: the exact last link only (see the class docstring).
+            hit |= out_of_bounds(e, poses.of_links(slice(-1, None)))[:, 0]
+            if self.last_pairs.size:
+                hit |= self_hits(e, poses, self.last_pairs, self.last_reach).any(axis=1)
+            narrow(e, self.exact_boxes, self.request, candidates(e, poses, hit), poses, hit, None)
+        return hit.reshape(batch)

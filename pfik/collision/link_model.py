@@ -32,7 +32,7 @@ import fcl
 import numpy as np
 from numpy.typing import NDArray
 
-from pfik.chain import Chain, forward_kinematics
+from pfik.chain import Chain, Kinematics, forward_kinematics
 from pfik.collision._geometry import LINK_DEPTH, WORKING_SIZE, Frame, ObstacleGeometry
 
 __all__ = ["LinkModel", "LinkPoses", "working_frame"]
@@ -53,10 +53,14 @@ class LinkPoses(NamedTuple):
     centre: NDArray[np.complex128]  # midpoint of each link
     heading: NDArray[np.complex128]  # e^{i phi}: the unit vector along each link
     phi: FloatArray  # heading angle, radians
-    x: FloatArray  # the midpoint's coordinates again, contiguous for fast arithmetic
+    x: FloatArray  # the midpoint's coordinates again (views of ``centre``)
     y: FloatArray
     ex: FloatArray  # half sides of each exact link rectangle's bounding box
     ey: FloatArray
+    xlo: FloatArray  # that bounding box: x - ex, x + ex, y - ey, y + ey, computed once
+    xhi: FloatArray  # for the test against B, the broad phase and the swept test
+    ylo: FloatArray
+    yhi: FloatArray
 
     @property
     def c(self) -> FloatArray:
@@ -65,6 +69,10 @@ class LinkPoses(NamedTuple):
     @property
     def s(self) -> FloatArray:
         return self.heading.imag
+
+    def of_links(self, links: slice) -> LinkPoses:
+        """These poses for some links only (a slice of the link axis, views)."""
+        return LinkPoses(*(a[:, links] for a in self))
 
 
 def _frozen(arr: FloatArray | IntArray) -> FloatArray | IntArray:
@@ -182,9 +190,16 @@ class LinkModel:
         """Number of convex obstacle pieces."""
         return self.geometry.n_pieces
 
-    def poses(self, theta: FloatArray) -> LinkPoses:
-        """Where every link of the configurations ``theta`` ``(N, n)`` (radians) is."""
-        kin = forward_kinematics(theta, self.lengths, self.base)
+    def poses(self, theta: FloatArray | None, kin: Kinematics | None = None) -> LinkPoses:
+        """Where every link of the configurations ``theta`` ``(N, n)`` (radians) is.
+
+        ``kin``: their forward kinematics when already computed (then ``theta``
+        is not read). Only the headings and the joints before the last are
+        used, so the kinematics of a chain differing from this one in its last
+        length only serve as well, bit for bit.
+        """
+        if kin is None:
+            kin = forward_kinematics(theta, self.lengths, self.base)
         heading = kin.heading
         centre = kin.joints[:, :-1] + heading * self.half_length
         ac, as_ = np.abs(heading.real), np.abs(heading.imag)
@@ -194,7 +209,8 @@ class LinkModel:
             ey = as_ * half + ac * (self.width / 2)
         else:
             ex, ey = ac * half, as_ * half
-        return LinkPoses(centre, heading, kin.phi, centre.real.copy(), centre.imag.copy(), ex, ey)
+        x, y = centre.real, centre.imag
+        return LinkPoses(centre, heading, kin.phi, x, y, ex, ey, x - ex, x + ex, y - ey, y + ey)
 
     def piece_gaps(self, poses: LinkPoses) -> FloatArray:
         """``(N, n, pieces)``: distance between the bounding boxes of each link and each piece.
@@ -203,8 +219,8 @@ class LinkModel:
         """
         q = poses
         lo, hi = self.piece_lo, self.piece_hi
-        gx = np.maximum(lo[0] - (q.x + q.ex)[..., None], (q.x - q.ex)[..., None] - hi[0])
-        gy = np.maximum(lo[1] - (q.y + q.ey)[..., None], (q.y - q.ey)[..., None] - hi[1])
+        gx = np.maximum(lo[0] - q.xhi[..., None], q.xlo[..., None] - hi[0])
+        gy = np.maximum(lo[1] - q.yhi[..., None], q.ylo[..., None] - hi[1])
         return np.hypot(np.maximum(gx, 0.0), np.maximum(gy, 0.0))
 
     @staticmethod

@@ -66,7 +66,7 @@ import fcl
 import numpy as np
 from numpy.typing import NDArray
 
-from pfik.chain import forward_kinematics
+from pfik.chain import Kinematics, forward_kinematics
 from pfik.collision.link_model import LinkModel, LinkPoses
 from pfik.collision.results import Contact, MotionCheck
 
@@ -84,11 +84,13 @@ def closest_points(
     Detection*, section 5.1.9). Segments must have non-zero length.
     """
     d1, d2, r = p1 - p0, q1 - q0, p0 - q0
-    a = np.sum(d1 * d1, axis=-1)
-    e = np.sum(d2 * d2, axis=-1)
-    b = np.sum(d1 * d2, axis=-1)
-    c = np.sum(d1 * r, axis=-1)
-    f = np.sum(d2 * r, axis=-1)
+    # (np.add.reduce is what np.sum calls, the same sums, without its wrapper.)
+    add = np.add.reduce
+    a = add(d1 * d1, axis=-1)
+    e = add(d2 * d2, axis=-1)
+    b = add(d1 * d2, axis=-1)
+    c = add(d1 * r, axis=-1)
+    f = add(d2 * r, axis=-1)
     denom = a * e - b * b
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(denom > 1e-300, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
@@ -128,6 +130,11 @@ def time_to_reach(gap: FloatArray, rate: FloatArray, accel: FloatArray | float) 
     (0.5, 1.0)
     """
     gap, rate, accel = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (gap, rate, accel)))
+    return _time_to_reach(gap, rate, accel)
+
+
+def _time_to_reach(gap: FloatArray, rate: FloatArray, accel: FloatArray) -> FloatArray:
+    """:func:`time_to_reach` on float arrays whose broadcast shape is ``rate``'s or ``gap``'s."""
     root = np.sqrt(rate * rate + 2.0 * accel * gap)
     with np.errstate(divide="ignore", invalid="ignore"):
         # Two forms of the same root, each free of cancellation on its side.
@@ -152,14 +159,24 @@ class _Motion:
         self.speed = before + np.abs(self.rate) * self.radius
         before2 = np.concatenate(([0.0], np.cumsum(lengths * self.rate**2)[:-1]))
         self.accel = before2 + self.rate**2 * self.radius
+        self.moving = self.speed > 0
+        self.any_moving = bool(self.moving.any())
+        if model.pairs.size:
+            self.pair_closing = self.speed[model.pairs[:, 0]] + self.speed[model.pairs[:, 1]]
+            self.pair_moving = self.pair_closing > 0
+            self.any_pair_moving = bool(self.pair_moving.any())
         self._cache: dict[tuple[float, bool], tuple[FloatArray, FloatArray]] = {}
-        self._poses: tuple[float, LinkPoses] | None = None
+        self._poses: tuple[float, LinkPoses, Kinematics] | None = None
+
+    def _at(self, s: float) -> tuple[LinkPoses, Kinematics]:
+        if self._poses is None or self._poses[0] != s:
+            kin = forward_kinematics((self.a + s * self.delta)[None], self.model.lengths, self.model.base)
+            self._poses = (s, self.model.poses(None, kin), kin)
+        return self._poses[1], self._poses[2]
 
     def poses(self, s: float) -> LinkPoses:
         """The link poses at ``s`` (one configuration), shared by the constraints."""
-        if self._poses is None or self._poses[0] != s:
-            self._poses = (s, self.model.poses((self.a + s * self.delta)[None]))
-        return self._poses[1]
+        return self._at(s)[0]
 
     def corners(self, s: float, grown: bool) -> tuple[FloatArray, FloatArray]:
         """Corner positions and velocities (per unit of s) of every link, each ``(n, 4, 2)``.
@@ -174,10 +191,11 @@ class _Motion:
             self._cache.clear()  # only the current step's are wanted again
         m = self.model
         lengths = m.lengths
-        kin = forward_kinematics(self.a + s * self.delta, lengths, m.base)
-        u = np.stack((kin.heading.real, kin.heading.imag), axis=-1)  # along each link
+        kin = self._at(s)[1]
+        # A complex array viewed as floats is the (re, im) pairs: np.stack's result, no copy.
+        u = kin.heading[0].view(np.float64).reshape(-1, 2)  # along each link
         w = u[:, ::-1] * (-1.0, 1.0)  # across it
-        joints = np.stack((kin.joints.real[:-1], kin.joints.imag[:-1]), axis=-1)
+        joints = kin.joints[0, :-1].view(np.float64).reshape(-1, 2)
         # Joint i moves with the links before it: sum of L_m Phi_m w_m for m < i.
         joint_vel = np.concatenate(
             (np.zeros((1, 2)), np.cumsum(w * (lengths * self.rate)[:, None], axis=0)[:-1])
@@ -201,14 +219,14 @@ def _obstacle_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bo
     """
     m = motion.model
     g = m.geometry
-    if g.n_pieces == 0 or not np.any(motion.speed > 0):
+    if g.n_pieces == 0 or not motion.any_moving:
         return np.inf, None, False
     eps = m.eps
     q = motion.poses(s)
     # Only pieces a link could reach in the rest of the motion are asked.
     reach = motion.speed * (1.0 - s) + eps
     lower = m.piece_gaps(q)[0]  # (n, P)
-    links, pieces = np.nonzero((lower < reach[:, None]) & (motion.speed[:, None] > 0))
+    links, pieces = np.nonzero((lower < reach[:, None]) & motion.moving[:, None])
     if links.size == 0:
         return np.inf, None, False
     quat, trans = LinkModel.transforms(q, np.zeros_like(links), links)
@@ -227,10 +245,11 @@ def _obstacle_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bo
             if d < nearest_contact[0]:
                 nearest_contact = (d, Contact(i, "obstacle", int(g.owner[p])))
             continue
-        gap = np.asarray(res.nearest_points[1][:2]) - np.asarray(res.nearest_points[0][:2])
-        norm = float(np.hypot(*gap))
+        near0, near1 = res.nearest_points
+        gx, gy = float(near1[0]) - float(near0[0]), float(near1[1]) - float(near0[1])
+        norm = float(np.hypot(gx, gy))
         if norm > 0:
-            normal[j] = gap / norm
+            normal[j, 0], normal[j, 1] = gx / norm, gy / norm
     if nearest_contact[1] is not None:
         return 0.0, nearest_contact[1], True
     first = (dist - 2 * eps) / motion.speed[links]
@@ -242,21 +261,21 @@ def _obstacle_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bo
     # The separating line through fcl's nearest points, re-measured here
     # exactly: the piece lies beyond min over its vertices of normal . v, and
     # the link box's corners must stay short of it.
-    beyond = np.min(np.einsum("pkd,pd->pk", g.vertices[pieces], normal), axis=1)
+    beyond = np.einsum("pkd,pd->pk", g.vertices[pieces], normal).min(axis=1)
     pos, vel = motion.corners(s, grown=True)
     ahead = np.einsum("pcd,pd->pc", pos[links], normal)  # (pairs, 4 corners)
     closing = np.einsum("pcd,pd->pc", vel[links], normal)
     gap = beyond[:, None] - ahead
-    ok = np.all(gap > 0, axis=1) & np.any(normal != 0, axis=1)
+    ok = (gap > 0).all(axis=1) & (normal != 0).any(axis=1)
     # First order: nothing of link i moves faster than speed_i. The distance
     # is fcl's less two bands (its error was below one band in 33,000 trials
     # here), or the exact gap across the line, whichever is larger.
     clear = dist - 2 * eps
     clear[ok] = np.maximum(clear[ok], gap[ok].min(axis=1))
     step = np.maximum(clear, 0.0) / motion.speed[links]
-    if np.any(ok):
+    if ok.any():
         # Second order: a corner sliding along the line closes in slowly.
-        second = time_to_reach(gap[ok], closing[ok], motion.accel[links[ok], None]).min(axis=1)
+        second = _time_to_reach(gap[ok], closing[ok], motion.accel[links[ok], None]).min(axis=1)
         step[ok] = np.maximum(step[ok], second)
     j = int(np.argmin(step))
     return float(step[j]), Contact(int(links[j]), "obstacle", int(g.owner[pieces[j]])), False
@@ -266,17 +285,19 @@ def _bounds_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool
     """Largest safe step for the border of ``B``, its link, and whether a link is at the border."""
     m = motion.model
     b = m.bounds
-    if b is None or not np.any(motion.speed > 0):
+    if b is None or not motion.any_moving:
         return np.inf, None, False
-    moving = motion.speed > 0
+    moving = motion.moving
     # First order, from each link's bounding box: no point of link i moves
     # faster than speed_i. Enough for the rest of most motions.
     q = motion.poses(s)
     x, y, ex, ey = q.x[0], q.y[0], q.ex[0], q.ey[0]
-    box_gap = np.minimum(np.minimum(x - ex - b[0], y - ey - b[1]), np.minimum(b[2] - x - ex, b[3] - y - ey))
+    # (b[2] - x - ex is (b[2] - x) - ex: not the box's xhi, kept as it was.)
+    box_gap = np.minimum(np.minimum(q.xlo[0] - b[0], q.ylo[0] - b[1]),
+                         np.minimum(b[2] - x - ex, b[3] - y - ey))
     with np.errstate(divide="ignore"):
         first = np.where(moving, box_gap / motion.speed, np.inf)
-    if np.all(box_gap > m.eps) and first.min() >= 1.0 - s:
+    if (box_gap > m.eps).all() and first.min() >= 1.0 - s:
         link = int(np.argmin(first))
         return float(first[link]), Contact(link, "bounds"), False
     pos, vel = motion.corners(s, grown=False)
@@ -284,10 +305,10 @@ def _bounds_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool
     gap = np.stack((pos[..., 0] - b[0], pos[..., 1] - b[1], b[2] - pos[..., 0], b[3] - pos[..., 1]), -1)
     closing = np.stack((-vel[..., 0], -vel[..., 1], vel[..., 0], vel[..., 1]), -1)
     stuck = moving[:, None, None] & (gap <= m.eps) & (closing >= 0)
-    if np.any(stuck):
+    if stuck.any():
         link = int(np.argwhere(stuck)[0, 0])
         return 0.0, Contact(link, "bounds"), True
-    steps = time_to_reach(np.maximum(gap, 0.0), closing, motion.accel[:, None, None])
+    steps = _time_to_reach(np.maximum(gap, 0.0), closing, motion.accel[:, None, None])
     per_link = np.where(moving, steps.min(axis=(1, 2)), np.inf)
     link = int(np.argmin(per_link))
     return float(per_link[link]), Contact(link, "bounds"), False
@@ -298,13 +319,14 @@ def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
     m = motion.model
     if not m.pairs.size:
         return np.inf, None, False
-    i, k = m.pairs[:, 0], m.pairs[:, 1]
-    closing = motion.speed[i] + motion.speed[k]
-    if not np.any(closing > 0):
+    if not motion.any_pair_moving:
         return np.inf, None, False
+    i, k = m.pairs[:, 0], m.pairs[:, 1]
+    closing, moving = motion.pair_closing, motion.pair_moving
     q = motion.poses(s)
-    half = np.stack((q.c[0], q.s[0]), axis=-1) * m.half_length[:, None]
-    centre = np.stack((q.x[0], q.y[0]), axis=-1)
+    # (re, im) pairs of the complex arrays: what np.stack of their parts makes.
+    half = q.heading[0].view(np.float64).reshape(-1, 2) * m.half_length[:, None]
+    centre = q.centre[0].view(np.float64).reshape(-1, 2)
     start, end = centre - half, centre + half
     pa, pb = closest_points(start[i], end[i], start[k], end[k])
     gap_vec = pb - pa
@@ -314,8 +336,8 @@ def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
     dist = seg - 2 * (m.hw + m.eps)
     with np.errstate(divide="ignore", invalid="ignore"):
         # First order: the two links close in at most speed_i + speed_k.
-        step = np.where(closing > 0, dist / closing, np.inf)
-    if np.all(dist > m.eps) and step.min() >= 1.0 - s:
+        step = np.where(moving, dist / closing, np.inf)
+    if (dist > m.eps).all() and step.min() >= 1.0 - s:
         j = int(np.argmin(step))  # first order suffices for the rest of the motion
         return float(step[j]), Contact(int(i[j]), "self", int(k[j])), False
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -330,15 +352,15 @@ def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
         "pbd,pd->pb", vel[k], normal
     )[:, None, :]
     # Separated by more than twice the band (the steps below keep one band).
-    apart = np.all(gap > 2 * m.eps, axis=(1, 2))
-    near = (dist <= m.eps) & (closing > 0) & ~apart
-    if np.any(near):
+    apart = (gap > 2 * m.eps).all(axis=(1, 2))
+    near = (dist <= m.eps) & moving & ~apart
+    if near.any():
         j = int(np.flatnonzero(near)[0])
         return 0.0, Contact(int(i[j]), "self", int(k[j])), True
-    ok = apart & (closing > 0)
-    if np.any(ok):
+    ok = apart & moving
+    if ok.any():
         accel = (motion.accel[i] + motion.accel[k])[ok, None, None]
-        second = time_to_reach(gap[ok] - m.eps, rate[ok], accel).min(axis=(1, 2))
+        second = _time_to_reach(gap[ok] - m.eps, rate[ok], accel).min(axis=(1, 2))
         step[ok] = np.maximum(step[ok], second)
     j = int(np.argmin(step))
     return float(step[j]), Contact(int(i[j]), "self", int(k[j])), False
@@ -375,19 +397,18 @@ def advance(
     s, iterations = 0.0, 0
     while True:
         iterations += 1
-        theta = a + s * motion.delta
         step, limit = np.inf, None
         for constraint in (_bounds_step, _self_step, _obstacle_step):
             h, contact, blocked = constraint(motion, s)
             if blocked:
-                return MotionCheck(False, s, theta, contact, iterations, "contact")
+                return MotionCheck(False, s, a + s * motion.delta, contact, iterations, "contact")
             if h < step:
                 step, limit = h, contact
         if s + step >= 1.0:
             return MotionCheck(True, 1.0, b, None, iterations, "free")
         if step < _STALL:
             # Closing in on a contact the bounds cannot resolve further.
-            return MotionCheck(False, s, theta, limit, iterations, "contact")
+            return MotionCheck(False, s, a + s * motion.delta, limit, iterations, "contact")
         if iterations >= max_iterations:
-            return MotionCheck(False, s, theta, limit, iterations, "iteration_limit")
+            return MotionCheck(False, s, a + s * motion.delta, limit, iterations, "iteration_limit")
         s += step
