@@ -17,13 +17,15 @@ computed once per batch).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import fcl
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pfik.collision.link_model import LinkModel, LinkPoses
 
-__all__ = ["PROJECT_ABOVE", "candidates", "collides", "configurations", "narrow",
+__all__ = ["PROJECT_ABOVE", "PairSet", "candidates", "collides", "configurations", "narrow",
            "out_of_bounds", "self_hits"]
 
 FloatArray = NDArray[np.float64]
@@ -67,53 +69,66 @@ def configurations(theta: ArrayLike, n: int, name: str = "theta") -> tuple[Float
 
 def out_of_bounds(model: LinkModel, q: LinkPoses) -> BoolArray:
     """``(N, n)``: link leaves ``B`` (exact: its bounding box leaves ``B``)."""
-    b = model.bounds
-    if b is None:
+    lim = model.bounds_lim
+    if lim is None:
         return np.zeros(q.phi.shape, dtype=bool)
-    x0, y0, x1, y1 = b.tolist()
-    out = q.xlo < x0
-    out |= q.ylo < y0
-    out |= q.xhi > x1
-    out |= q.yhi > y1
-    return out
+    # x - ex < xmin, y - ey < ymin, x + ex > xmax or y + ey > ymax (negated exactly).
+    return (q.box < lim).any(axis=-1)
 
 
-def self_hits(
-    model: LinkModel, q: LinkPoses, pairs: IntArray | None = None, reach: FloatArray | None = None
-) -> BoolArray:
+class PairSet(NamedTuple):
+    """Some of a model's link pairs with what :func:`self_hits` needs of them, ``(P, ...)``."""
+
+    pairs: IntArray  # (P, 2) link indices
+    reach: FloatArray  # (P,) centre distance above which the pair cannot touch
+    other_hl: FloatArray  # (P, 2) the other link's grown half length
+    first: FloatArray  # (P, 2, 2) hl (along) and hw (across) of each link
+
+    @classmethod
+    def of(cls, model: LinkModel, select: IntArray | None = None) -> PairSet:
+        """The model's pairs, or the rows ``select`` of them."""
+        m = model
+        if select is None:
+            return cls(m.pairs, m.pair_reach, m.pair_hl, m.pair_first)
+        return cls(m.pairs[select], m.pair_reach[select], m.pair_hl[select], m.pair_first[select])
+
+
+def self_hits(model: LinkModel, q: LinkPoses, pairs: PairSet | None = None) -> BoolArray:
     """``(N, pairs)``: non-adjacent grown link rectangles overlap.
 
-    ``pairs`` (rows of ``model.pairs``) and their ``reach`` (the same rows of
-    ``model.pair_reach``) test some pairs only; each pair's answer does not
-    depend on the others.
+    ``pairs``: test these pairs only (default: all of the model's); each
+    pair's answer does not depend on the others.
     """
-    m = model
-    if pairs is None:
-        pairs, reach = m.pairs, m.pair_reach
-    if not pairs.size:
+    ps = PairSet.of(model) if pairs is None else pairs
+    if not ps.pairs.size:
         return np.zeros((q.phi.shape[0], 0), dtype=bool)
     # Complex numbers keep the count of numpy calls down: a point is
     # x + iy, a heading e^{i phi}; multiplying by conj(e^{i phi}) turns a
     # vector into the frame of that link.
-    centre = q.centre[:, pairs]  # (N, pairs, 2)
+    centre = q.centre[:, ps.pairs]  # (N, pairs, 2)
     gap = centre[..., 1] - centre[..., 0]
     # Cheap first: two links whose bounding circles are apart cannot touch.
-    near = np.abs(gap) <= reach
+    near = np.abs(gap) <= ps.reach
     if not near.any():
         return near
-    heading = np.conj(q.heading[:, pairs])
-    local = gap[..., None] * heading  # the gap in the frame of link i, then of link k
-    turn = heading[..., 0] * np.conj(heading[..., 1])  # e^{i (phi_k - phi_i)}
-    cosd, sind = np.abs(turn.real)[..., None], np.abs(turn.imag)[..., None]
+    raw = q.heading[:, ps.pairs]
+    heading = np.conj(raw)
+    # (order="C": the float views below need contiguous complex arrays.)
+    local = np.multiply(gap[..., None], heading, order="C")  # the gap in the frame of link i, then of k
+    turn = np.multiply(heading[..., 0], raw[..., 1], order="C")  # e^{i (phi_k - phi_i)}
     # Separating-axis theorem on the two rectangles: apart when the gap
     # between centres exceeds the summed half-extents along one of the
-    # four edge normals (along and across link i, along and across link k).
-    pair_hl = m.hl[pairs]  # (pairs, 2) grown half lengths
-    hl_self, hl_other, hw = pair_hl, pair_hl[:, ::-1], m.hw
-    along = hl_self + hl_other * cosd + hw * sind
-    across = hw + hl_other * sind + hw * cosd
-    apart = (np.abs(local.real) > along) | (np.abs(local.imag) > across)
-    return near & ~apart.any(axis=-1)
+    # four edge normals (along and across link i, along and across link k):
+    #   along_j  = hl_j + hl_other_j |cos d| + hw |sin d|
+    #   across_j = hw   + hl_other_j |sin d| + hw |cos d|
+    # built as (N, pairs, link j, [along, across]) with the float views of
+    # the complex arrays, which hold (re, im) = (along, across) side by side.
+    n_conf, n_pairs = turn.shape
+    cs = np.abs(turn.view(np.float64).reshape(n_conf, n_pairs, 1, 2))  # |cos d|, |sin d|
+    limit = ps.first + ps.other_hl[:, :, None] * cs
+    limit += model.hw * cs[..., ::-1]
+    inside = np.abs(local.view(np.float64).reshape(n_conf, n_pairs, 2, 2)) <= limit
+    return near & inside.all(axis=(2, 3))
 
 
 def candidates(model: LinkModel, q: LinkPoses, skip: BoolArray | None) -> tuple[IntArray, ...]:
@@ -129,11 +144,8 @@ def candidates(model: LinkModel, q: LinkPoses, skip: BoolArray | None) -> tuple[
         empty = np.zeros(0, dtype=np.int64)
         return empty, empty, empty
     # Bounding boxes; the pieces' boxes are grown by 2 eps to cover the grown links.
-    lo, hi = m.piece_lo, m.piece_hi
-    overlap = q.xhi[..., None] >= lo[0]
-    overlap &= q.xlo[..., None] <= hi[0]
-    overlap &= q.yhi[..., None] >= lo[1]
-    overlap &= q.ylo[..., None] <= hi[1]
+    # x + ex >= xmin, x - ex <= xmax, y + ey >= ymin and y - ey <= ymax.
+    overlap = (q.box[:, :, None, :] <= m.piece_lim).all(axis=-1)
     if skip is not None:
         overlap &= ~skip[:, None, None]
     r, i, p = np.nonzero(overlap)

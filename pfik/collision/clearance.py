@@ -17,7 +17,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pfik.chain import Chain, forward_kinematics
-from pfik.collision.batch import candidates, collides, configurations, narrow, out_of_bounds, self_hits
+from pfik.collision.batch import (
+    PairSet,
+    candidates,
+    collides,
+    configurations,
+    narrow,
+    out_of_bounds,
+    self_hits,
+)
 from pfik.collision.checker import CollisionChecker
 from pfik.collision.link_model import LinkModel
 from pfik.scene import Scene
@@ -119,8 +127,7 @@ class _OnePass:
     thick_boxes: list
     exact_boxes: list
     request: fcl.CollisionRequest
-    last_pairs: NDArray[np.int64]
-    last_reach: NDArray[np.float64]
+    last_pairs: PairSet
 
     @classmethod
     def build(cls, thick: CollisionChecker, exact: object) -> _OnePass | None:
@@ -147,9 +154,9 @@ class _OnePass:
         )
         if not same:
             return None
-        last = np.flatnonzero(e.pairs[:, 1] == n - 1) if e.pairs.size else np.zeros(0, np.int64)
+        last = np.flatnonzero(e.pairs[:, 1] == n - 1)
         return cls(t, e, t.link_boxes(), e.link_boxes(), fcl.CollisionRequest(),
-                   e.pairs[last], e.pair_reach[last])
+                   PairSet.of(e, last))
 
     def in_collision(self, q: NDArray[np.float64]) -> NDArray[np.bool_]:
         t, e = self.thick, self.exact
@@ -163,7 +170,7 @@ class _OnePass:
             poses = e.poses(None, kin)
             # B and self-collision: the exact last link only (see the class docstring).
             hit |= out_of_bounds(e, poses.of_links(slice(-1, None)))[:, 0]
-            if self.last_pairs.size:
-                hit |= self_hits(e, poses, self.last_pairs, self.last_reach).any(axis=1)
+            if self.last_pairs.pairs.size:
+                hit |= self_hits(e, poses, self.last_pairs).any(axis=1)
             narrow(e, self.exact_boxes, self.request, candidates(e, poses, hit), poses, hit, None)
         return hit.reshape(batch)

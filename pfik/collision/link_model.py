@@ -57,10 +57,12 @@ class LinkPoses(NamedTuple):
     y: FloatArray
     ex: FloatArray  # half sides of each exact link rectangle's bounding box
     ey: FloatArray
-    xlo: FloatArray  # that bounding box: x - ex, x + ex, y - ey, y + ey, computed once
-    xhi: FloatArray  # for the test against B, the broad phase and the swept test
-    ylo: FloatArray
-    yhi: FloatArray
+    #: ``(N, n, 4)``: that bounding box as ``(x - ex, y - ey, -(x + ex), -(y + ey))``.
+    #: With the upper sides negated (exactly), every test of a box against ``B``
+    #: or against the pieces' boxes is one comparison of this array with the
+    #: limits arranged the same way (:attr:`LinkModel.bounds_lim`,
+    #: :attr:`LinkModel.piece_lim`).
+    box: FloatArray
 
     @property
     def c(self) -> FloatArray:
@@ -118,6 +120,18 @@ class LinkModel:
         box that touches the piece.
     bounds : (4,) ndarray or None
         ``B`` in the working frame, ``(xmin, ymin, xmax, ymax)``.
+    pair_hl : (P, 2) ndarray
+        ``hl`` of the two links of each pair, in the pair's order reversed
+        (the other link's half length, for the separating-axis test).
+    pair_first : (P, 2, 2) ndarray
+        The first term of that test's four limits: ``hl`` of each link of a
+        pair (along it) and ``hw`` (across it).
+    piece_lim : (pieces, 4) ndarray
+        The grown piece boxes as ``(xmax, ymax, -xmin, -ymin)``: a link box
+        overlaps one where ``LinkPoses.box <= piece_lim`` on all four.
+    bounds_lim : (4,) ndarray or None
+        ``B`` as ``(xmin, ymin, -xmax, -ymax)``: a link box leaves it where
+        ``LinkPoses.box < bounds_lim`` on one of the four.
     """
 
     frame: Frame
@@ -134,6 +148,10 @@ class LinkModel:
     piece_lo: FloatArray
     piece_hi: FloatArray
     bounds: FloatArray | None
+    pair_hl: FloatArray
+    pair_first: FloatArray
+    piece_lim: FloatArray
+    bounds_lim: FloatArray | None
 
     @classmethod
     def build(
@@ -162,6 +180,12 @@ class LinkModel:
         n = chain.n_links
         pairs = [(i, k) for i in range(n) for k in range(i + 2, n)] if self_collision else []
         pair_arr = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        piece_lo = (geometry.aabb[:, :2] - 2 * eps).T
+        piece_hi = (geometry.aabb[:, 2:] + 2 * eps).T
+        wbounds = None if bounds is None else np.concatenate(
+            (frame.to_working(bounds[:2]), frame.to_working(bounds[2:])))
+        first = np.empty((len(pair_arr), 2, 2))
+        first[:, :, 0], first[:, :, 1] = hl[pair_arr], hw
         return cls(
             frame=frame,
             lengths=_frozen(lengths),
@@ -174,11 +198,14 @@ class LinkModel:
             pairs=_frozen(pair_arr),
             pair_reach=_frozen(hl[pair_arr[:, 0]] + hl[pair_arr[:, 1]] + 2 * hw),
             geometry=geometry,
-            piece_lo=_frozen((geometry.aabb[:, :2] - 2 * eps).T),
-            piece_hi=_frozen((geometry.aabb[:, 2:] + 2 * eps).T),
-            bounds=None if bounds is None else _frozen(
-                np.concatenate((frame.to_working(bounds[:2]), frame.to_working(bounds[2:])))
-            ),
+            piece_lo=_frozen(piece_lo),
+            piece_hi=_frozen(piece_hi),
+            bounds=None if wbounds is None else _frozen(wbounds),
+            pair_hl=_frozen(hl[pair_arr][:, ::-1]),
+            pair_first=_frozen(first),
+            piece_lim=_frozen(np.concatenate((piece_hi, -piece_lo)).T),
+            bounds_lim=None if wbounds is None else _frozen(
+                np.concatenate((wbounds[:2], -wbounds[2:]))),
         )
 
     @property
@@ -201,16 +228,24 @@ class LinkModel:
         if kin is None:
             kin = forward_kinematics(theta, self.lengths, self.base)
         heading = kin.heading
-        centre = kin.joints[:, :-1] + heading * self.half_length
-        ac, as_ = np.abs(heading.real), np.abs(heading.imag)
-        half = self.half_length
+        centre = np.add(kin.joints[:, :-1], heading * self.half_length, order="C")
+        # Complex arrays viewed as (re, im) float pairs: x and y (or |cos|
+        # and |sin|) side by side, so that each step below is one numpy call
+        # for both coordinates.
+        pair = (*centre.shape, 2)
+        xy = centre.view(np.float64).reshape(pair)
+        acs = np.abs(np.ascontiguousarray(heading).view(np.float64).reshape(pair))  # |cos|, |sin|
+        half = self.half_length[:, None]
         if self.width:
-            ex = ac * half + as_ * (self.width / 2)
-            ey = as_ * half + ac * (self.width / 2)
+            # ex = |cos| half + |sin| w / 2 and ey = |sin| half + |cos| w / 2
+            exy = acs * half + acs[..., ::-1] * (self.width / 2)
         else:
-            ex, ey = ac * half, as_ * half
-        x, y = centre.real, centre.imag
-        return LinkPoses(centre, heading, kin.phi, x, y, ex, ey, x - ex, x + ex, y - ey, y + ey)
+            exy = acs * half
+        box = np.empty((*centre.shape, 4))
+        np.subtract(xy, exy, out=box[..., :2])
+        np.add(xy, exy, out=box[..., 2:])
+        np.negative(box[..., 2:], out=box[..., 2:])
+        return LinkPoses(centre, heading, kin.phi, xy[..., 0], xy[..., 1], exy[..., 0], exy[..., 1], box)
 
     def piece_gaps(self, poses: LinkPoses) -> FloatArray:
         """``(N, n, pieces)``: distance between the bounding boxes of each link and each piece.
@@ -219,8 +254,10 @@ class LinkModel:
         """
         q = poses
         lo, hi = self.piece_lo, self.piece_hi
-        gx = np.maximum(lo[0] - q.xhi[..., None], q.xlo[..., None] - hi[0])
-        gy = np.maximum(lo[1] - q.yhi[..., None], q.ylo[..., None] - hi[1])
+        b = q.box[..., None, :]
+        # lo - (x + ex) is lo + box[2] exactly (a - c = a + (-c) in floating point).
+        gx = np.maximum(lo[0] + b[..., 2], b[..., 0] - hi[0])
+        gy = np.maximum(lo[1] + b[..., 3], b[..., 1] - hi[1])
         return np.hypot(np.maximum(gx, 0.0), np.maximum(gy, 0.0))
 
     @staticmethod

@@ -292,8 +292,8 @@ def _bounds_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool
     # faster than speed_i. Enough for the rest of most motions.
     q = motion.poses(s)
     x, y, ex, ey = q.x[0], q.y[0], q.ex[0], q.ey[0]
-    # (b[2] - x - ex is (b[2] - x) - ex: not the box's xhi, kept as it was.)
-    box_gap = np.minimum(np.minimum(q.xlo[0] - b[0], q.ylo[0] - b[1]),
+    # (x - ex is the box's first side; b[2] - x - ex is (b[2] - x) - ex, not its third.)
+    box_gap = np.minimum(np.minimum(q.box[0, :, 0] - b[0], q.box[0, :, 1] - b[1]),
                          np.minimum(b[2] - x - ex, b[3] - y - ey))
     with np.errstate(divide="ignore"):
         first = np.where(moving, box_gap / motion.speed, np.inf)
