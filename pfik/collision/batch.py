@@ -185,7 +185,9 @@ def narrow(
     quat, trans = LinkModel.transforms(q, rows, links)
     owner = model.geometry.owner.tolist()
     objs = model.geometry.objects
-    collide, new_result = fcl.collide, fcl.CollisionResult
+    # One result object for the batch: fcl.collide's answer comes from a
+    # fresh C++ result every call (the Python one only collects contacts).
+    collide, result = fcl.collide, fcl.CollisionResult()
     last = (-1, -1)
     for j, (k, i, p) in enumerate(zip(rows.tolist(), links.tolist(), pieces.tolist())):
         if report is None:
@@ -198,7 +200,7 @@ def narrow(
             box.setQuatRotation(quat[j])
             box.setTranslation(trans[j])
             last = (k, i)
-        if collide(box, objs[p], request, new_result()):
+        if collide(box, objs[p], request, result):
             hit[k] = True
             if report is not None:
                 report[k, i, owner[p]] = True

@@ -22,6 +22,8 @@ How a batch is checked
    unless a full report is asked for. Each fcl call costs about a microsecond
    of Python overhead, so the broad phase is what makes batches cheap.
 
+Steps 2-4 are the kernels of :mod:`pfik.collision.batch`.
+
 Link shape and contact
 ----------------------
 Links are fcl **boxes**: rectangles of the chain's ``thickness`` around the
@@ -533,7 +535,7 @@ def check_motion(
     # stopping at the first contact): the full report only for a blocked start.
     if checker.in_collision(a):
         return MotionCheck(False, 0.0, a, checker.contacts(a).first(), 0, "start_in_collision")
-    return advance(checker.link_model, a, b, max_iterations=int(max_iterations))
+    return advance(checker.link_model, a, b, max_iterations=int(max_iterations), boxes=checker._boxes)
 
 
 def check_path(

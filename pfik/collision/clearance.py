@@ -42,6 +42,12 @@ class ClearanceChecker:
     links touch nothing (obstacles, ``B``'s border, the other links) *and* the
     real links touch nothing.
 
+    Both tests run on one forward kinematics, and the second asks again only
+    what the first cannot have settled (an engineering shortcut with the same
+    answers bit for bit: :class:`_OnePass` says why). With an ``exact``
+    checker of another contact band or frame the two checks run one after
+    the other.
+
     Parameters
     ----------
     scene : Scene

@@ -147,9 +147,14 @@ def _time_to_reach(gap: FloatArray, rate: FloatArray, accel: FloatArray) -> Floa
 class _Motion:
     """Geometry of one straight joint-space motion, in the model's working frame."""
 
-    def __init__(self, model: LinkModel, a: FloatArray, b: FloatArray) -> None:
+    def __init__(
+        self, model: LinkModel, a: FloatArray, b: FloatArray, boxes: list[fcl.CollisionObject] | None
+    ) -> None:
         self.model = model
-        self.boxes = model.link_boxes()  # this motion's own fcl boxes, moved at each step
+        # fcl boxes moved to each link's pose before every distance query: the
+        # caller's (a checker's own set) or this motion's.
+        self.boxes = model.link_boxes() if boxes is None else boxes
+        self.request = fcl.DistanceRequest(enable_nearest_points=True)
         self.a, self.delta = a, b - a
         self.rate = np.cumsum(self.delta)  # heading rates, radians per unit s
         lengths = model.lengths
@@ -232,7 +237,7 @@ def _obstacle_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bo
     quat, trans = LinkModel.transforms(q, np.zeros_like(links), links)
     dist = np.empty(links.size)
     normal = np.zeros((links.size, 2))
-    request = fcl.DistanceRequest(enable_nearest_points=True)
+    request = motion.request
     nearest_contact: tuple[float, Contact | None] = (np.inf, None)
     for j, (i, p) in enumerate(zip(links.tolist(), pieces.tolist())):
         box = motion.boxes[i]
@@ -371,7 +376,12 @@ _STALL = 1e-12
 
 
 def advance(
-    model: LinkModel, theta_a: FloatArray, theta_b: FloatArray, *, max_iterations: int = 10_000
+    model: LinkModel,
+    theta_a: FloatArray,
+    theta_b: FloatArray,
+    *,
+    max_iterations: int = 10_000,
+    boxes: list[fcl.CollisionObject] | None = None,
 ) -> MotionCheck:
     """Conservative advancement along ``theta_a -> theta_b`` from a free start.
 
@@ -387,13 +397,17 @@ def advance(
         Start (known free) and end configurations, radians.
     max_iterations : int, optional
         Advancement steps before giving up (reason ``"iteration_limit"``).
+    boxes : list of fcl.CollisionObject, optional
+        fcl link boxes of ``model`` (:meth:`LinkModel.link_boxes`) to move to
+        each pose; a new set when not given. Every query sets a box's pose
+        first, so a caller's set gives the same answers and saves building one.
 
     Returns
     -------
     MotionCheck
     """
     a, b = theta_a, theta_b
-    motion = _Motion(model, a, b)
+    motion = _Motion(model, a, b, boxes)
     s, iterations = 0.0, 0
     while True:
         iterations += 1
