@@ -241,10 +241,8 @@ class LinkModel:
             exy = acs * half + acs[..., ::-1] * (self.width / 2)
         else:
             exy = acs * half
-        box = np.empty((*centre.shape, 4))
-        np.subtract(xy, exy, out=box[..., :2])
-        np.add(xy, exy, out=box[..., 2:])
-        np.negative(box[..., 2:], out=box[..., 2:])
+        # -x - ex is -(x + ex) exactly: rounding to nearest is symmetric about 0.
+        box = np.concatenate((xy - exy, -xy - exy), axis=-1)
         return LinkPoses(centre, heading, kin.phi, xy[..., 0], xy[..., 1], exy[..., 0], exy[..., 1], box)
 
     def piece_gaps(self, poses: LinkPoses) -> FloatArray:
