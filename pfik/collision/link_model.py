@@ -32,7 +32,7 @@ import fcl
 import numpy as np
 from numpy.typing import NDArray
 
-from pfik.chain import Chain, forward_kinematics
+from pfik.chain import Chain, Kinematics, forward_kinematics
 from pfik.collision._geometry import LINK_DEPTH, WORKING_SIZE, Frame, ObstacleGeometry
 
 __all__ = ["LinkModel", "LinkPoses", "working_frame"]
@@ -53,10 +53,16 @@ class LinkPoses(NamedTuple):
     centre: NDArray[np.complex128]  # midpoint of each link
     heading: NDArray[np.complex128]  # e^{i phi}: the unit vector along each link
     phi: FloatArray  # heading angle, radians
-    x: FloatArray  # the midpoint's coordinates again, contiguous for fast arithmetic
+    x: FloatArray  # the midpoint's coordinates again (views of ``centre``)
     y: FloatArray
     ex: FloatArray  # half sides of each exact link rectangle's bounding box
     ey: FloatArray
+    #: ``(N, n, 4)``: that bounding box as ``(x - ex, y - ey, -(x + ex), -(y + ey))``.
+    #: With the upper sides negated (exactly), every test of a box against ``B``
+    #: or against the pieces' boxes is one comparison of this array with the
+    #: limits arranged the same way (:attr:`LinkModel.bounds_lim`,
+    #: :attr:`LinkModel.piece_lim`).
+    box: FloatArray
 
     @property
     def c(self) -> FloatArray:
@@ -65,6 +71,10 @@ class LinkPoses(NamedTuple):
     @property
     def s(self) -> FloatArray:
         return self.heading.imag
+
+    def of_links(self, links: slice) -> LinkPoses:
+        """These poses for some links only (a slice of the link axis, views)."""
+        return LinkPoses(*(a[:, links] for a in self))
 
 
 def _frozen(arr: FloatArray | IntArray) -> FloatArray | IntArray:
@@ -110,6 +120,18 @@ class LinkModel:
         box that touches the piece.
     bounds : (4,) ndarray or None
         ``B`` in the working frame, ``(xmin, ymin, xmax, ymax)``.
+    pair_hl : (P, 2) ndarray
+        ``hl`` of the two links of each pair, in the pair's order reversed
+        (the other link's half length, for the separating-axis test).
+    pair_first : (P, 2, 2) ndarray
+        The first term of that test's four limits: ``hl`` of each link of a
+        pair (along it) and ``hw`` (across it).
+    piece_lim : (pieces, 4) ndarray
+        The grown piece boxes as ``(xmax, ymax, -xmin, -ymin)``: a link box
+        overlaps one where ``LinkPoses.box <= piece_lim`` on all four.
+    bounds_lim : (4,) ndarray or None
+        ``B`` as ``(xmin, ymin, -xmax, -ymax)``: a link box leaves it where
+        ``LinkPoses.box < bounds_lim`` on one of the four.
     """
 
     frame: Frame
@@ -126,6 +148,10 @@ class LinkModel:
     piece_lo: FloatArray
     piece_hi: FloatArray
     bounds: FloatArray | None
+    pair_hl: FloatArray
+    pair_first: FloatArray
+    piece_lim: FloatArray
+    bounds_lim: FloatArray | None
 
     @classmethod
     def build(
@@ -154,6 +180,12 @@ class LinkModel:
         n = chain.n_links
         pairs = [(i, k) for i in range(n) for k in range(i + 2, n)] if self_collision else []
         pair_arr = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+        piece_lo = (geometry.aabb[:, :2] - 2 * eps).T
+        piece_hi = (geometry.aabb[:, 2:] + 2 * eps).T
+        wbounds = None if bounds is None else np.concatenate(
+            (frame.to_working(bounds[:2]), frame.to_working(bounds[2:])))
+        first = np.empty((len(pair_arr), 2, 2))
+        first[:, :, 0], first[:, :, 1] = hl[pair_arr], hw
         return cls(
             frame=frame,
             lengths=_frozen(lengths),
@@ -166,11 +198,14 @@ class LinkModel:
             pairs=_frozen(pair_arr),
             pair_reach=_frozen(hl[pair_arr[:, 0]] + hl[pair_arr[:, 1]] + 2 * hw),
             geometry=geometry,
-            piece_lo=_frozen((geometry.aabb[:, :2] - 2 * eps).T),
-            piece_hi=_frozen((geometry.aabb[:, 2:] + 2 * eps).T),
-            bounds=None if bounds is None else _frozen(
-                np.concatenate((frame.to_working(bounds[:2]), frame.to_working(bounds[2:])))
-            ),
+            piece_lo=_frozen(piece_lo),
+            piece_hi=_frozen(piece_hi),
+            bounds=None if wbounds is None else _frozen(wbounds),
+            pair_hl=_frozen(hl[pair_arr][:, ::-1]),
+            pair_first=_frozen(first),
+            piece_lim=_frozen(np.concatenate((piece_hi, -piece_lo)).T),
+            bounds_lim=None if wbounds is None else _frozen(
+                np.concatenate((wbounds[:2], -wbounds[2:]))),
         )
 
     @property
@@ -182,19 +217,33 @@ class LinkModel:
         """Number of convex obstacle pieces."""
         return self.geometry.n_pieces
 
-    def poses(self, theta: FloatArray) -> LinkPoses:
-        """Where every link of the configurations ``theta`` ``(N, n)`` (radians) is."""
-        kin = forward_kinematics(theta, self.lengths, self.base)
+    def poses(self, theta: FloatArray | None, kin: Kinematics | None = None) -> LinkPoses:
+        """Where every link of the configurations ``theta`` ``(N, n)`` (radians) is.
+
+        ``kin``: their forward kinematics when already computed (then ``theta``
+        is not read). Only the headings and the joints before the last are
+        used, so the kinematics of a chain differing from this one in its last
+        length only serve as well, bit for bit.
+        """
+        if kin is None:
+            kin = forward_kinematics(theta, self.lengths, self.base)
         heading = kin.heading
-        centre = kin.joints[:, :-1] + heading * self.half_length
-        ac, as_ = np.abs(heading.real), np.abs(heading.imag)
-        half = self.half_length
+        centre = np.add(kin.joints[:, :-1], heading * self.half_length, order="C")
+        # Complex arrays viewed as (re, im) float pairs: x and y (or |cos|
+        # and |sin|) side by side, so that each step below is one numpy call
+        # for both coordinates.
+        pair = (*centre.shape, 2)
+        xy = centre.view(np.float64).reshape(pair)
+        acs = np.abs(np.ascontiguousarray(heading).view(np.float64).reshape(pair))  # |cos|, |sin|
+        half = self.half_length[:, None]
         if self.width:
-            ex = ac * half + as_ * (self.width / 2)
-            ey = as_ * half + ac * (self.width / 2)
+            # ex = |cos| half + |sin| w / 2 and ey = |sin| half + |cos| w / 2
+            exy = acs * half + acs[..., ::-1] * (self.width / 2)
         else:
-            ex, ey = ac * half, as_ * half
-        return LinkPoses(centre, heading, kin.phi, centre.real.copy(), centre.imag.copy(), ex, ey)
+            exy = acs * half
+        # -x - ex is -(x + ex) exactly: rounding to nearest is symmetric about 0.
+        box = np.concatenate((xy - exy, -xy - exy), axis=-1)
+        return LinkPoses(centre, heading, kin.phi, xy[..., 0], xy[..., 1], exy[..., 0], exy[..., 1], box)
 
     def piece_gaps(self, poses: LinkPoses) -> FloatArray:
         """``(N, n, pieces)``: distance between the bounding boxes of each link and each piece.
@@ -203,8 +252,10 @@ class LinkModel:
         """
         q = poses
         lo, hi = self.piece_lo, self.piece_hi
-        gx = np.maximum(lo[0] - (q.x + q.ex)[..., None], (q.x - q.ex)[..., None] - hi[0])
-        gy = np.maximum(lo[1] - (q.y + q.ey)[..., None], (q.y - q.ey)[..., None] - hi[1])
+        b = q.box[..., None, :]
+        # lo - (x + ex) is lo + box[2] exactly (a - c = a + (-c) in floating point).
+        gx = np.maximum(lo[0] + b[..., 2], b[..., 0] - hi[0])
+        gy = np.maximum(lo[1] + b[..., 3], b[..., 1] - hi[1])
         return np.hypot(np.maximum(gx, 0.0), np.maximum(gy, 0.0))
 
     @staticmethod
