@@ -87,19 +87,24 @@ class Guided:
                 rest = np.ones(k, dtype=bool)
                 rest[idx[ok]] = False
                 tried = far
-        if rest is None or rest.any():
+        if rest is not None and not rest.any():
+            return Move(rows, steps)
+        if self.dls is None:
             idx = np.arange(k) if rest is None else rest.nonzero()[0]
-            if self.dls is None:
-                steps[idx] = Swing()(view, rows[idx], rng).steps
-                return Move(rows, steps)
+            steps[idx] = Swing()(view, rows[idx], rng).steps
+            return Move(rows, steps)
+        if rest is None:  # no row folded (near the target, mostly): no indexing needed
+            idx = None
+            steps, size2 = dls_steps(view, rows, u[0], self.dls.damping, self.dls.swing)
+        else:
+            idx = rest.nonzero()[0]
             st, size2 = dls_steps(view, rows[idx], u[0][idx], self.dls.damping, self.dls.swing)
             steps[idx] = st
-            if self.fold is not None and not all_tried:
-                long = size2 > FOLD_STEP**2
-                if tried is not None:
-                    long &= ~tried[idx]
-                if long.any():
-                    li = idx[long]
+        if self.fold is not None and not all_tried:
+            long = size2 > FOLD_STEP**2
+            if np.count_nonzero(long):
+                li = long.nonzero()[0] if idx is None else idx[long & ~tried[idx]]
+                if li.size:
                     ok, st = fold_steps(view, rows[li], u[1][li], u[2][li])
                     steps[li[ok]] = st[ok]
         return Move(rows, steps)
