@@ -16,8 +16,9 @@ LONG_MODULES = {
     # One algorithm each (de Berg et al., chapter 6), rewritten neither here nor planned to be.
     "pfik/freespace/decomposition.py": 780,
     "pfik/freespace/trapezoidal_map.py": 780,
-    # The batch checker: fcl managers, shapely fallbacks, the motion checks' entry points.
-    "pfik/collision/checker.py": 720,
+    # The checker's class: construction, validation, the public queries and their docs
+    # (the batch kernels are pfik/collision/batch.py).
+    "pfik/collision/checker.py": 600,
 }
 
 
