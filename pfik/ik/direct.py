@@ -106,6 +106,12 @@ CHECK_CHUNK = 12
 #: target evenly spread over the start's self-motion family, all checked in one call.
 SWEEP = 128
 
+#: Round 3's first level: this many of its points, evenly spaced, checked first.
+SWEEP_FIRST = 16
+
+#: Round 3: candidates per checker call in a level larger than this (the nearest first).
+SWEEP_CHUNK = 32
+
 _PLAN: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]] = {}
 
 
@@ -187,13 +193,20 @@ def _fold_many(start: FloatArray, joints: NDArray[np.complex128], aims: NDArray[
 
 def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand: FloatArray,
             ok: NDArray[np.bool_], aims: complex | NDArray[np.complex128], tolerance: float,
-            dist: FloatArray | None = None, chunk: int = CHECK_CHUNK) -> Direct:
+            dist: FloatArray | None = None, levels: list[NDArray[np.intp]] | None = None,
+            chunk: int = CHECK_CHUNK) -> Direct:
     """Of candidates ``(G, K, n)`` (``ok``: where they fold), the feasible one within
-    ``tolerance`` nearest each start (``dist``: squared joint-space steps, when known)."""
+    ``tolerance`` nearest each start (``dist``: squared joint-space steps, when known).
+
+    ``levels`` (column indices, None: all in one): the candidates are checked
+    for collision level by level, each start's until a level holds a free one,
+    whose nearest is the answer (see :func:`_free`).
+    """
     g, _, m = cand.shape
     lengths, base = spec.chain.lengths, spec.base
     cand = project(cand, spec)
-    ee = forward_kinematics(cand, lengths, base).joints[..., -1]
+    kin = forward_kinematics(cand, lengths, base)
+    ee = kin.joints[..., -1]
     err = np.abs(ee - aims)
     good = err <= tolerance
     good &= ok
@@ -208,23 +221,9 @@ def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand:
         delta *= delta
         dist = np.add.reduce(delta, axis=2)
     if not feasibility.free_space:
-        idx = good.nonzero()
-        passes = feasibility.cheap(cand[idx], forward_kinematics(cand[idx], lengths, base))
-        sub = passes.nonzero()[0]
-        if feasibility.checker is not None and sub.size:
-            if g == 1 and sub.size > chunk:
-                # One start, many candidates (round 2): the nearest first, a chunk
-                # at a time; those after the first free one cannot win.
-                sub = sub[np.argsort(dist[idx][sub], kind="stable")]
-                passes[:] = False
-                for lo in range(0, sub.size, chunk):
-                    part = sub[lo:lo + chunk]
-                    passes[part] = ~feasibility.collides(cand[idx][part])
-                    if np.count_nonzero(passes[part]):
-                        break
-            else:
-                passes[sub] = ~feasibility.collides(cand[idx][sub])
-        good[idx] = passes
+        good &= feasibility.cheap(cand, kin)
+        if feasibility.checker is not None and np.count_nonzero(good):
+            good = _free(feasibility, cand, good, dist, levels, chunk)
     dist[~good] = np.inf
     chosen = dist.argmin(axis=1)
     if g == 1:
@@ -239,15 +238,58 @@ def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand:
                   np.where(found, err[rows, chosen], np.inf), cand, np.where(found, chosen, -1))
 
 
+def _free(feasibility: Feasibility, cand: FloatArray, good: NDArray[np.bool_], dist: FloatArray,
+          levels: list[NDArray[np.intp]] | None, chunk: int) -> NDArray[np.bool_]:
+    """Which of the candidates ``good`` ``(G, K)`` are checked and free of collision.
+
+    Level by level (``levels``: column indices; None: one level of all), only
+    for the starts with no free candidate in an earlier level: the checker's
+    cost grows with the poses it is given, and where a level holds a free
+    candidate the later ones cannot give the answer. For one start, a level
+    of more than ``chunk`` candidates is checked the nearest first, ``chunk``
+    per call, up to the first call with a free one (those after it cannot be
+    nearer). Unchecked candidates come back False.
+    """
+    g = good.shape[0]
+    free = np.zeros_like(good)
+    pending = np.ones(g, dtype=bool)
+    for cols in (None,) if levels is None else levels:
+        rows, at = (good if cols is None else good[:, cols] & pending[:, None]).nonzero()
+        if not rows.size:
+            continue
+        if cols is not None:
+            at = cols[at]
+        if g == 1 and at.size > chunk:
+            at = at[np.argsort(dist[0, at], kind="stable")]
+            for lo in range(0, at.size, chunk):
+                part = at[lo:lo + chunk]
+                ok = ~feasibility.collides(cand[0, part])
+                free[0, part] = ok
+                if np.count_nonzero(ok):
+                    return free
+        else:
+            free[rows, at] = ~feasibility.collides(cand[rows, at])
+        if levels is None:
+            break
+        pending &= ~np.logical_or.reduce(free, axis=1)
+        if not np.count_nonzero(pending):
+            break
+    return free
+
+
 def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
           aims: NDArray[np.complex128], tolerance: float) -> Direct:
     """Round 2: the folds of bent copies of each start (joint 1 or the last turned by each
-    of ``BENDS``), for starts whose own folds all failed (collided, mostly)."""
+    of ``BENDS``), for starts whose own folds all failed (collided, mostly).
+
+    A copy bent at joint ``j`` is not folded at ``j`` again: that fold sets
+    joint ``j`` afresh and gives round 1's pose (both elbows), known to fail.
+    """
     g, m = start.shape
-    joint, elbow, cols = _plan(m)
-    bend = [1, m - 1] if m > 2 else [1]
-    b = len(bend) * len(BENDS)
+    joint, elbow, cols, keep = _bent_plan(m)
+    b = keep.shape[0]
     copies = np.repeat(start, b, axis=0).reshape(g, b, m)
+    bend = _bend_joints(m)
     for i, j in enumerate(bend):
         copies[:, i * len(BENDS):(i + 1) * len(BENDS), j] += BENDS
     copies = copies.reshape(g * b, m)
@@ -259,8 +301,26 @@ def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     if m > 2 and np.count_nonzero(lost):  # a target near the base: two joints
         ok2, steps = _two_joints(spec, copies[lost], aim[lost], k)
         cand[lost], ok[lost] = steps.reshape(-1, k, m), ok2.reshape(-1, k)
-    return _answer(spec, feasibility, start, cand.reshape(g, b * k, m), ok.reshape(g, b * k),
-                   aims[:, None], tolerance)
+    cand, ok = cand.reshape(g, b, k, m)[:, keep], ok.reshape(g, b, k)[:, keep]
+    return _answer(spec, feasibility, start, cand, ok, aims[:, None], tolerance)
+
+
+def _bend_joints(m: int) -> list[int]:
+    return [1, m - 1] if m > 2 else [1]
+
+
+_BENT: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp], NDArray[np.bool_]]] = {}
+
+
+def _bent_plan(m: int) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp], NDArray[np.bool_]]:
+    """:func:`_plan` and, for round 2's copies ``(B, K)``, which folds are new (read-only)."""
+    if m not in _BENT:
+        joint, elbow, cols = _plan(m)
+        bent = np.repeat(_bend_joints(m), len(BENDS))
+        keep = joint[None, :] != bent[:, None]
+        keep.setflags(write=False)
+        _BENT[m] = (joint, elbow, cols, keep)
+    return _BENT[m]
 
 
 def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
@@ -270,8 +330,11 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     The self-motion family of :mod:`pfik.ik.proposals.self_motion` at the
     midpoints ``u = (k + 1/2) / SWEEP`` (no random draw): for three links the
     target's whole family of solutions, in the base heading, both elbows; a
-    free stretch of at least ``1 / SWEEP`` of it is always hit. One checker
-    call tests them all (they are many and most collide, where this round runs).
+    free stretch of at least ``1 / SWEEP`` of it is always hit. They are
+    checked coarse to fine (:func:`_levels`): :data:`SWEEP_FIRST` evenly
+    spaced, then the points between, each level halving the spacing, up to
+    the first level with a free one (the nearest of it wins); a level larger
+    than :data:`SWEEP_CHUNK` the nearest first, that many per call.
     """
     g, m = start.shape
     copies = np.repeat(start, SWEEP, axis=0)
@@ -282,7 +345,36 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     ok, steps = self_motion_steps(view, np.arange(g * SWEEP), u)
     cand = (copies + steps).reshape(g, SWEEP, m)
     return _answer(spec, feasibility, start, cand, ok.reshape(g, SWEEP), aims[:, None],
-                   tolerance, chunk=SWEEP)
+                   tolerance, levels=_levels(SWEEP, SWEEP_FIRST), chunk=SWEEP_CHUNK)
+
+
+_LEVELS: dict[tuple[int, int], list[NDArray[np.intp]]] = {}
+
+
+def _levels(n: int, first: int) -> list[NDArray[np.intp]]:
+    """The points ``0 .. n-1`` of an even grid in nested levels, coarse to fine.
+
+    Level 0 is every ``n / first``-th point from the middle of the first
+    ``n / first`` (a power of two), level 1 the points halfway between those,
+    and each later level the points halfway between all before it, so that
+    levels ``0 .. L`` are an even grid of ``first * 2^L`` points (read-only,
+    computed once per ``(n, first)``).
+
+    >>> [level.tolist() for level in _levels(8, 2)]
+    [[2, 6], [0, 4], [1, 3, 5, 7]]
+    """
+    if (n, first) not in _LEVELS:
+        step = n // first
+        k = np.arange(n)
+        levels = [k[step // 2::step], k[::step]] if step > 1 else [k]
+        s = step // 2
+        while s >= 2:
+            levels.append(k[s // 2::s])
+            s //= 2
+        for level in levels:
+            level.setflags(write=False)
+        _LEVELS[n, first] = levels
+    return _LEVELS[n, first]
 
 
 def fold_start(
