@@ -14,7 +14,7 @@ from independent_checker import IndependentChecker
 from pfik import Chain
 from pfik.collision import CollisionChecker
 from pfik.ik import ParticleFilterIK, solve_ik, stages
-from pfik.ik.direct import fold_start
+from pfik.ik.direct import BENDS, _levels, fold_start
 from pfik.ik.proposals import RandomWalk
 from pfik.ik.proposals.fold import turn_to, turn_to_one
 
@@ -172,3 +172,38 @@ def test_the_history_of_a_stage_0_answer_is_its_candidates():
     assert rec.particles.shape == (4, 3) and rec.weights.sum() == 1.0
     np.testing.assert_array_equal(rec.best, res.configuration)
     assert res.particles.shape == (1, 3) and res.weights.tolist() == [1.0]
+
+
+def _wrapped(theta):
+    return (theta + np.pi) % (2 * np.pi) - np.pi
+
+
+def test_round_2_never_checks_round_1_s_poses_again():
+    # A copy bent at joint j and folded at j is round 1's fold again (the fold
+    # sets joint j afresh): round 2 leaves those out, and so checks only new poses.
+    kw = dict(obstacles=[BOX], bounds=BOUNDS)
+    seen = 0
+    for target in ARM.end_effector(ARM.sample(40, rng=8)):
+        pf = ParticleFilterIK(ARM, **kw)
+        hit = fold_start(pf.spec, pf.feasibility, np.zeros((1, 3)), target[None], 1e-5)
+        if hit.candidates.shape[1] <= 4:
+            continue  # a near target (no stage 0), or answered in round 1
+        seen += 1
+        assert hit.candidates.shape[1] >= 4 + 2 * len(BENDS) * 2  # 7 bends x 2 joints x 2 elbows
+        first, second = _wrapped(hit.candidates[0, :4]), _wrapped(hit.candidates[0, 4:32])
+        gap = np.abs(_wrapped(second[:, None, :] - first[None, :, :])).max(axis=2)
+        assert gap.min() > 1e-9
+    assert seen > 0
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 5), st.integers(0, 4))
+def test_the_sweep_s_levels_are_nested_even_grids(log_first, log_more):
+    first, n = 2**log_first, 2 ** (log_first + log_more)
+    levels = _levels(n, first)
+    assert sorted(np.concatenate(levels).tolist()) == list(range(n))  # each point once
+    assert levels[0].size == first
+    for depth in range(1, len(levels) + 1):
+        grid = np.sort(np.concatenate(levels[:depth]))
+        assert len(set(np.diff(grid).tolist())) <= 1  # evenly spaced
+        assert grid.size == first * 2 ** max(depth - 1, 0)

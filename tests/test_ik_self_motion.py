@@ -191,16 +191,73 @@ def test_a_batch_in_a_slot_gives_free_answers_cloud_by_cloud(slot_cases):
     assert len({tuple(np.round(q, 6)) for q in result.configurations}) > 1
 
 
-def test_stage_0_sweeps_the_family_where_every_fold_collides(slot_cases):
-    # Round 3 of stage 0: the same batch is answered before any cloud, with no
+# Slots (radius and heading of the goal, heading of the opening, width, depth) where
+# every fold of rounds 1 and 2 of stage 0 collides.
+DEEP = [(1.21, 2.13, 2.84, 0.2, 0.49), (1.41, -0.63, 1.01, 0.16, 0.54),
+        (1.52, -2.63, -4.01, 0.13, 0.55)]
+
+
+def _deep_slot(r, at, opening, width, depth):
+    goal = r * np.array([np.cos(at), np.sin(at)])
+    return slots.slot(goal, opening, width, depth), goal + 0.06 * np.array([np.cos(opening),
+                                                                              np.sin(opening)])
+
+
+def test_stage_0_sweeps_the_family_where_every_fold_collides():
+    # Round 3 of stage 0, in a batch: answered before any cloud, with no
     # iteration and no draw, by the free solution nearest the start -- the same one
     # for every copy of the target -- and the referee agrees it is free.
-    case = slot_cases[0]
-    targets = np.repeat(case.target[None], 3, axis=0)
-    result = solve_ik(ARM, targets, obstacles=case.obstacles, bounds=slots.BOUNDS,
+    obstacles, target = _deep_slot(*DEEP[0])
+    targets = np.repeat(target[None], 3, axis=0)
+    result = solve_ik(ARM, targets, obstacles=obstacles, bounds=slots.BOUNDS,
                       tolerance=1e-3, max_iterations=100, rng=4, progress=False)
-    referee = IndependentChecker(Scene(bounds=slots.BOUNDS, obstacles=case.obstacles, chain=ARM,
-                                       goal=Goal(center=case.target)))
+    referee = IndependentChecker(Scene(bounds=slots.BOUNDS, obstacles=obstacles, chain=ARM,
+                                       goal=Goal(center=target)))
     assert result.success.all() and (result.iterations == 0).all()
     assert referee.free(result.configurations).all()
     assert len({tuple(np.round(q, 9)) for q in result.configurations}) == 1
+    one = ParticleFilterIK(ARM, obstacles=obstacles, bounds=slots.BOUNDS).solve(
+        target, tolerance=1e-3, rng=0)
+    np.testing.assert_allclose(result.configurations[0], one.configuration, atol=1e-12)
+
+
+class _Counted:
+    """A checker that records the poses it is asked about."""
+
+    def __init__(self, checker):
+        self.checker, self.poses = checker, []
+
+    def in_collision(self, thetas):
+        self.poses.append(np.array(thetas))
+        return self.checker.in_collision(thetas)
+
+
+@pytest.mark.parametrize("r, at, opening, width, depth", DEEP)
+def test_stage_0_s_sweep_is_checked_coarse_to_fine(r, at, opening, width, depth):
+    # Round 3 checks its levels in turn and stops at the first with a free
+    # pose, whose nearest (to the start) is the answer; the poses it gave the
+    # checker are those levels' at most, and the answer is free for the referee.
+    from pfik.ik.direct import SWEEP, SWEEP_FIRST, _levels, fold_start
+
+    obstacles, target = _deep_slot(r, at, opening, width, depth)
+    checker = CollisionChecker(ARM, obstacles, slots.BOUNDS)
+    counted = _Counted(checker)
+    pf = ParticleFilterIK.from_preset("pfik", ARM, checker=counted, bounds=slots.BOUNDS)
+    hit = fold_start(pf.spec, pf.feasibility, np.zeros((1, 3)), target[None], 1e-3)
+    before = hit.candidates.shape[1] - SWEEP  # rounds 1 and 2's candidates
+    assert before > 0 and hit.found[0] and hit.chosen[0] >= before  # round 3 answers
+    sweep = hit.candidates[0, before:]
+    free = checker.is_free(sweep)
+    free &= np.abs(ARM.kinematics(sweep).end_effector - complex(*target)) <= 1e-3
+    levels = _levels(SWEEP, SWEEP_FIRST)
+    first_free = next(i for i, level in enumerate(levels) if free[level].any())
+    level = levels[first_free][free[levels[first_free]]]
+    step = (sweep[level] + np.pi) % (2 * np.pi) - np.pi
+    nearest = level[np.argmin((step**2).sum(axis=1))]
+    np.testing.assert_array_equal(hit.theta[0], sweep[nearest])
+    checked = np.concatenate(counted.poses)
+    swept = (checked[:, None, :] == sweep[None]).all(axis=2).any(axis=1).sum()
+    assert 0 < swept <= sum(lv.size for lv in levels[:first_free + 1])
+    referee = IndependentChecker(Scene(bounds=slots.BOUNDS, obstacles=obstacles, chain=ARM,
+                                       goal=Goal(center=target)))
+    assert referee.free(hit.theta)[0]

@@ -7,18 +7,41 @@ it. From a start farther than ``far * reach`` from its target (scene units),
 this stage does that to the start pose alone, once for every joint
 ``j = 1 .. n-1`` and both elbows (``2 (n - 1)`` candidates; two joints at
 once for a target nearer the base than any one joint can fold), with the
-fold's own maths and no random draw. The candidates within ``tolerance`` that pass
-``fac()`` (joint limits, ``B``, one call of the collision checker for all of
-them) are answers; the one nearest the start in joint space wins, as in the
-weights stage (:func:`pfik.ik.best.remember_best`). When none of them is
-feasible and a checker is given, a second round folds bent copies of the start
-(joint 1, and the last joint, turned by each of :data:`BENDS`), the nearest
-candidates checked first, :data:`CHECK_CHUNK` per checker call; and when
-those collide too (a target deep in a narrow slot), a third round sweeps the
-start's self-motion family (:func:`pfik.ik.proposals.self_motion.self_motion_steps`
-at :data:`SWEEP` evenly spaced points, both elbows: for three links every exact
-solution of the target, one in each ``1 / SWEEP`` of the family), all checked
-in one call, the one nearest the start winning. A query it
+fold's own maths and no random draw. The candidates within ``tolerance``
+that pass ``fac()`` (joint limits, ``B``, the collision checker: one call for
+all of them, or :data:`CHECK_CHUNK` at a time, the nearest first, for many)
+are answers; the one nearest the start in joint space wins, as in the weights
+stage (:func:`pfik.ik.best.remember_best`). When none of them is
+feasible and a checker is given, two more rounds follow, each only for the
+starts the rounds before left unanswered:
+
+2. the folds of bent copies of the start (joint 1, and the last joint,
+   turned by each of :data:`BENDS`; a copy bent at joint ``j`` is not folded
+   at ``j`` again, which would give back round 1's pose), the nearest
+   candidates checked first, :data:`CHECK_CHUNK` per checker call, up to the
+   first call with a free one;
+3. when those collide too (a target deep in a narrow slot, say), a sweep of
+   the start's self-motion family
+   (:func:`pfik.ik.proposals.self_motion.self_motion_steps` at :data:`SWEEP`
+   evenly spaced points, both elbows: for three links every exact solution
+   of the target, one in each ``1 / SWEEP`` of the family), checked coarse to
+   fine: :data:`SWEEP_FIRST` evenly spaced points, then the points halfway
+   between, each level halving the spacing, up to the first level with a
+   free one (a level of more than :data:`SWEEP_CHUNK` in calls of that many,
+   the nearest first).
+
+Why in steps: the checker's cost grows with the poses it is given (about
+0.1 ms a call and 10 us a pose in the slots of ``benchmarks/_narrow_slots.py``),
+and where these rounds run most poses collide, so that checking all of
+round 3 in one call costs about 1 ms however large the free part of the
+family. A free stretch of a fraction ``f`` of the family is hit by the
+first ``L`` levels once ``f >= 1 / (SWEEP_FIRST 2^(L-1))``: a wide one costs
+one small call, a narrow one about what one call of all :data:`SWEEP` costs.
+In every round the answer is the feasible candidate nearest the start among
+those checked up to its first free one, which is the nearest feasible one of
+that round (rounds 1 and 2) or of that level (round 3). For a batch of
+starts each round, and each level, is one checker call for all the starts
+still unanswered. A query it
 answers ends here, with ``iterations = 0``, and no particle cloud is ever
 built; the others go on to :func:`pfik.ik.stages.initialise` with the same
 ``rng``, untouched, so the rest of the solve is exactly the filter's.
@@ -62,7 +85,7 @@ from pfik.ik.proposals import view_of
 from pfik.ik.proposals.fold import OTHER_ELBOW, fold_steps, turn_to, turn_to_one
 from pfik.ik.proposals.self_motion import self_motion_steps
 
-__all__ = ["BENDS", "SWEEP", "Direct", "fold_start"]
+__all__ = ["BENDS", "CHECK_CHUNK", "SWEEP", "SWEEP_CHUNK", "SWEEP_FIRST", "Direct", "fold_start"]
 
 _TWO_PI = 2.0 * np.pi
 
@@ -99,17 +122,17 @@ class Direct(NamedTuple):
 #: joint, of a copy of the start turned by each of these (radians) before folding.
 BENDS = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0]) * np.pi / 4
 
-#: Candidates checked for collision per call when one start has many (round 2).
+#: Candidates checked for collision per call when one start has many (rounds 1 and 2).
 CHECK_CHUNK = 12
 
 #: Round 3 (when the bent copies' folds collide too): exact solutions of the
-#: target evenly spread over the start's self-motion family, all checked in one call.
+#: target evenly spread over the start's self-motion family, checked coarse to fine.
 SWEEP = 128
 
 #: Round 3's first level: this many of its points, evenly spaced, checked first.
 SWEEP_FIRST = 16
 
-#: Round 3: candidates per checker call in a level larger than this (the nearest first).
+#: Round 3: a level of more poses than this is checked this many per call, the nearest first.
 SWEEP_CHUNK = 32
 
 _PLAN: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]] = {}
@@ -250,27 +273,25 @@ def _free(feasibility: Feasibility, cand: FloatArray, good: NDArray[np.bool_], d
     per call, up to the first call with a free one (those after it cannot be
     nearer). Unchecked candidates come back False.
     """
-    g = good.shape[0]
     free = np.zeros_like(good)
-    pending = np.ones(g, dtype=bool)
-    for cols in (None,) if levels is None else levels:
-        rows, at = (good if cols is None else good[:, cols] & pending[:, None]).nonzero()
-        if not rows.size:
-            continue
-        if cols is not None:
-            at = cols[at]
-        if g == 1 and at.size > chunk:
-            at = at[np.argsort(dist[0, at], kind="stable")]
+    if good.shape[0] == 1:  # one start (a solve): the nearest first, up to the first free one
+        for cols in (None,) if levels is None else levels:
+            at = good[0].nonzero()[0] if cols is None else cols[good[0, cols]]
+            if at.size > chunk:
+                at = at[np.argsort(dist[0, at], kind="stable")]
             for lo in range(0, at.size, chunk):
                 part = at[lo:lo + chunk]
                 ok = ~feasibility.collides(cand[0, part])
                 free[0, part] = ok
                 if np.count_nonzero(ok):
                     return free
-        else:
-            free[rows, at] = ~feasibility.collides(cand[rows, at])
-        if levels is None:
-            break
+        return free
+    pending = np.ones(good.shape[0], dtype=bool)
+    for cols in (None,) if levels is None else levels:  # a batch: each level in one call
+        rows, at = (good if cols is None else good[:, cols] & pending[:, None]).nonzero()
+        if cols is not None:
+            at = cols[at]
+        free[rows, at] = ~feasibility.collides(cand[rows, at])
         pending &= ~np.logical_or.reduce(free, axis=1)
         if not np.count_nonzero(pending):
             break
@@ -448,13 +469,17 @@ def _merge(hit: Direct, rows: NDArray[np.intp], more: Direct) -> Direct:
     still indexes ``candidates``).
     """
     g, k, m = hit.candidates.shape
+    chosen = np.where(more.found, more.chosen + k, -1)
+    if g == 1:  # one solve (rows is [0]): the later round's answer as it is
+        return more._replace(candidates=np.concatenate((hit.candidates, more.candidates), axis=1),
+                             chosen=chosen)
     cand = np.concatenate((hit.candidates, np.full((g, more.candidates.shape[1], m), np.nan)),
                           axis=1)
     cand[rows, k:] = more.candidates
-    found, theta, ee, error, chosen = (hit.found.copy(), hit.theta.copy(),
+    found, theta, ee, error, picked = (hit.found.copy(), hit.theta.copy(),
                                        hit.end_effector.copy(), hit.error.copy(),
                                        hit.chosen.copy())
     found[rows], theta[rows], ee[rows], error[rows] = (more.found, more.theta, more.end_effector,
                                                        more.error)
-    chosen[rows] = np.where(more.found, more.chosen + k, -1)
-    return Direct(found, theta, ee, error, cand, chosen)
+    picked[rows] = chosen
+    return Direct(found, theta, ee, error, cand, picked)
