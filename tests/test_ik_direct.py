@@ -14,7 +14,7 @@ from independent_checker import IndependentChecker
 from pfik import Chain
 from pfik.collision import CollisionChecker
 from pfik.ik import ParticleFilterIK, solve_ik, stages
-from pfik.ik.direct import BENDS, _levels, fold_start
+from pfik.ik.direct import BENDS, fold_start
 from pfik.ik.proposals import RandomWalk
 from pfik.ik.proposals.fold import turn_to, turn_to_one
 
@@ -194,16 +194,3 @@ def test_round_2_never_checks_round_1_s_poses_again():
         gap = np.abs(_wrapped(second[:, None, :] - first[None, :, :])).max(axis=2)
         assert gap.min() > 1e-9
     assert seen > 0
-
-
-@settings(max_examples=30, deadline=None)
-@given(st.integers(0, 5), st.integers(0, 4))
-def test_the_sweep_s_levels_are_nested_even_grids(log_first, log_more):
-    first, n = 2**log_first, 2 ** (log_first + log_more)
-    levels = _levels(n, first)
-    assert sorted(np.concatenate(levels).tolist()) == list(range(n))  # each point once
-    assert levels[0].size == first
-    for depth in range(1, len(levels) + 1):
-        grid = np.sort(np.concatenate(levels[:depth]))
-        assert len(set(np.diff(grid).tolist())) <= 1  # evenly spaced
-        assert grid.size == first * 2 ** max(depth - 1, 0)

@@ -19,7 +19,7 @@ from pfik import Chain, Goal, Scene
 from pfik.collision import CollisionChecker
 from pfik.ik import ParticleFilterIK, solve_ik, stages
 from pfik.ik.proposals import Guided, RandomWalk, SelfMotion, view_of
-from pfik.ik.proposals.self_motion import self_motion_steps, stratified
+from pfik.ik.proposals.self_motion import self_motion_steps, stratified, sweep_levels
 
 ARM = Chain([1.0, 0.8, 0.6])
 angles = st.floats(-np.pi, np.pi, allow_nan=False)
@@ -132,6 +132,19 @@ def test_the_filter_uses_it_in_clutter_only_and_the_paper_never():
     assert [type(p) for _, p in no_fold.spec.proposals] == [Guided, RandomWalk]
 
 
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 5), st.integers(0, 4))
+def test_the_sweep_s_levels_are_nested_even_grids(log_first, log_more):
+    first, n = 2**log_first, 2 ** (log_first + log_more)
+    levels = sweep_levels(n, first)
+    assert sorted(np.concatenate(levels).tolist()) == list(range(n))  # each point once
+    assert levels[0].size == first
+    for depth in range(1, len(levels) + 1):
+        grid = np.sort(np.concatenate(levels[:depth]))
+        assert len(set(np.diff(grid).tolist())) <= 1  # evenly spaced
+        assert grid.size == first * 2 ** max(depth - 1, 0)
+
+
 # -- the narrow slots ----------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def slot_cases():
@@ -237,7 +250,7 @@ def test_stage_0_s_sweep_is_checked_coarse_to_fine(r, at, opening, width, depth)
     # Round 3 checks its levels in turn and stops at the first with a free
     # pose, whose nearest (to the start) is the answer; the poses it gave the
     # checker are those levels' at most, and the answer is free for the referee.
-    from pfik.ik.direct import SWEEP, SWEEP_FIRST, _levels, fold_start
+    from pfik.ik.direct import SWEEP, SWEEP_FIRST, fold_start
 
     obstacles, target = _deep_slot(r, at, opening, width, depth)
     checker = CollisionChecker(ARM, obstacles, slots.BOUNDS)
@@ -249,7 +262,7 @@ def test_stage_0_s_sweep_is_checked_coarse_to_fine(r, at, opening, width, depth)
     sweep = hit.candidates[0, before:]
     free = checker.is_free(sweep)
     free &= np.abs(ARM.kinematics(sweep).end_effector - complex(*target)) <= 1e-3
-    levels = _levels(SWEEP, SWEEP_FIRST)
+    levels = sweep_levels(SWEEP, SWEEP_FIRST)
     first_free = next(i for i, level in enumerate(levels) if free[level].any())
     level = levels[first_free][free[levels[first_free]]]
     step = (sweep[level] + np.pi) % (2 * np.pi) - np.pi

@@ -12,38 +12,27 @@ that pass ``fac()`` (joint limits, ``B``, the collision checker: one call for
 all of them, or :data:`CHECK_CHUNK` at a time, the nearest first, for many)
 are answers; the one nearest the start in joint space wins, as in the weights
 stage (:func:`pfik.ik.best.remember_best`). When none of them is
-feasible and a checker is given, two more rounds follow, each only for the
-starts the rounds before left unanswered:
-
-2. the folds of bent copies of the start (joint 1, and the last joint,
-   turned by each of :data:`BENDS`; a copy bent at joint ``j`` is not folded
-   at ``j`` again, which would give back round 1's pose), the nearest
-   candidates checked first, :data:`CHECK_CHUNK` per checker call, up to the
-   first call with a free one;
-3. when those collide too (a target deep in a narrow slot, say), a sweep of
-   the start's self-motion family
-   (:func:`pfik.ik.proposals.self_motion.self_motion_steps` at :data:`SWEEP`
-   evenly spaced points, both elbows: for three links every exact solution
-   of the target, one in each ``1 / SWEEP`` of the family), checked coarse to
-   fine: :data:`SWEEP_FIRST` evenly spaced points, then the points halfway
-   between, each level halving the spacing, up to the first level with a
-   free one (a level of more than :data:`SWEEP_CHUNK` in calls of that many,
-   the nearest first).
-
-Why in steps: the checker's cost grows with the poses it is given (about
-0.1 ms a call and 10 us a pose in the slots of ``benchmarks/_narrow_slots.py``),
-and where these rounds run most poses collide, so that checking all of
-round 3 in one call costs about 1 ms however large the free part of the
-family. A free stretch of a fraction ``f`` of the family is hit by the
-first ``L`` levels once ``f >= 1 / (SWEEP_FIRST 2^(L-1))``: a wide one costs
-one small call, a narrow one about what one call of all :data:`SWEEP` costs.
-In every round the answer is the feasible candidate nearest the start among
-those checked up to its first free one, which is the nearest feasible one of
-that round (rounds 1 and 2) or of that level (round 3). For a batch of
-starts each round, and each level, is one checker call for all the starts
-still unanswered. A query it
-answers ends here, with ``iterations = 0``, and no particle cloud is ever
-built; the others go on to :func:`pfik.ik.stages.initialise` with the same
+feasible and a checker is given, round 2 folds bent copies of the start
+(joint 1, and the last joint, turned by each of :data:`BENDS`; a copy bent at
+joint ``j`` is not folded at ``j``, which would give round 1's pose again);
+and where those collide too (a target deep in a narrow slot), round 3 sweeps
+the start's self-motion family
+(:func:`pfik.ik.proposals.self_motion.self_motion_steps` at :data:`SWEEP`
+evenly spaced points, both elbows: for three links every exact solution of
+the target, one in each ``1 / SWEEP`` of the family). Both check in steps,
+because the checker's cost grows with the poses it is given (about 0.1 ms a
+call plus 10 us a pose in the slots of ``benchmarks/_narrow_slots.py``, where
+most of them collide): round 2 the nearest first, :data:`CHECK_CHUNK` a call,
+up to the first call with a free one; round 3 coarse to fine
+(:func:`~pfik.ik.proposals.self_motion.sweep_levels`), :data:`SWEEP_FIRST`
+evenly spaced points, then those halfway between, and so on, up to the
+first level with a free one (more than :data:`SWEEP_CHUNK` the nearest
+first, that many a call). A wide free stretch so costs one small call, a
+narrow one about what one call of all :data:`SWEEP` would. The answer is the
+feasible candidate nearest the start of its round (rounds 1 and 2) or level
+(round 3); in a batch each round and level is one call for the starts still
+unanswered. A query stage 0 answers ends here, with ``iterations = 0``, and
+no particle cloud is ever built; the others go on to :func:`pfik.ik.stages.initialise` with the same
 ``rng``, untouched, so the rest of the solve is exactly the filter's.
 
 For one start the fold's few numbers are computed in Python scalars
@@ -83,7 +72,7 @@ from pfik.ik.cloud import FilterSpec, FloatArray, project
 from pfik.ik.feasibility import Feasibility
 from pfik.ik.proposals import view_of
 from pfik.ik.proposals.fold import OTHER_ELBOW, fold_steps, turn_to, turn_to_one
-from pfik.ik.proposals.self_motion import self_motion_steps
+from pfik.ik.proposals.self_motion import self_motion_steps, sweep_levels
 
 __all__ = ["BENDS", "CHECK_CHUNK", "SWEEP", "SWEEP_CHUNK", "SWEEP_FIRST", "Direct", "fold_start"]
 
@@ -265,13 +254,11 @@ def _free(feasibility: Feasibility, cand: FloatArray, good: NDArray[np.bool_], d
           levels: list[NDArray[np.intp]] | None, chunk: int) -> NDArray[np.bool_]:
     """Which of the candidates ``good`` ``(G, K)`` are checked and free of collision.
 
-    Level by level (``levels``: column indices; None: one level of all), only
-    for the starts with no free candidate in an earlier level: the checker's
-    cost grows with the poses it is given, and where a level holds a free
-    candidate the later ones cannot give the answer. For one start, a level
-    of more than ``chunk`` candidates is checked the nearest first, ``chunk``
-    per call, up to the first call with a free one (those after it cannot be
-    nearer). Unchecked candidates come back False.
+    Level by level (``levels``: column indices; None: one level of all), each
+    start's until a level holds a free candidate: the later ones cannot give
+    the answer. For one start, a level of more than ``chunk`` is checked the
+    nearest first, ``chunk`` per call, up to the first call with a free one
+    (those after it cannot be nearer). Unchecked candidates come back False.
     """
     free = np.zeros_like(good)
     if good.shape[0] == 1:  # one start (a solve): the nearest first, up to the first free one
@@ -307,10 +294,10 @@ def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     joint ``j`` afresh and gives round 1's pose (both elbows), known to fail.
     """
     g, m = start.shape
-    joint, elbow, cols, keep = _bent_plan(m)
-    b = keep.shape[0]
+    joint, elbow, cols = _plan(m)
+    bend = [1, m - 1] if m > 2 else [1]
+    b = len(bend) * len(BENDS)
     copies = np.repeat(start, b, axis=0).reshape(g, b, m)
-    bend = _bend_joints(m)
     for i, j in enumerate(bend):
         copies[:, i * len(BENDS):(i + 1) * len(BENDS), j] += BENDS
     copies = copies.reshape(g * b, m)
@@ -322,26 +309,9 @@ def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     if m > 2 and np.count_nonzero(lost):  # a target near the base: two joints
         ok2, steps = _two_joints(spec, copies[lost], aim[lost], k)
         cand[lost], ok[lost] = steps.reshape(-1, k, m), ok2.reshape(-1, k)
+    keep = joint[None, :] != np.repeat(bend, len(BENDS))[:, None]  # (B, K): the new folds
     cand, ok = cand.reshape(g, b, k, m)[:, keep], ok.reshape(g, b, k)[:, keep]
     return _answer(spec, feasibility, start, cand, ok, aims[:, None], tolerance)
-
-
-def _bend_joints(m: int) -> list[int]:
-    return [1, m - 1] if m > 2 else [1]
-
-
-_BENT: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp], NDArray[np.bool_]]] = {}
-
-
-def _bent_plan(m: int) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp], NDArray[np.bool_]]:
-    """:func:`_plan` and, for round 2's copies ``(B, K)``, which folds are new (read-only)."""
-    if m not in _BENT:
-        joint, elbow, cols = _plan(m)
-        bent = np.repeat(_bend_joints(m), len(BENDS))
-        keep = joint[None, :] != bent[:, None]
-        keep.setflags(write=False)
-        _BENT[m] = (joint, elbow, cols, keep)
-    return _BENT[m]
 
 
 def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
@@ -349,13 +319,8 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     """Round 3: :data:`SWEEP` exact solutions spread evenly over each start's family.
 
     The self-motion family of :mod:`pfik.ik.proposals.self_motion` at the
-    midpoints ``u = (k + 1/2) / SWEEP`` (no random draw): for three links the
-    target's whole family of solutions, in the base heading, both elbows; a
-    free stretch of at least ``1 / SWEEP`` of it is always hit. They are
-    checked coarse to fine (:func:`_levels`): :data:`SWEEP_FIRST` evenly
-    spaced, then the points between, each level halving the spacing, up to
-    the first level with a free one (the nearest of it wins); a level larger
-    than :data:`SWEEP_CHUNK` the nearest first, that many per call.
+    midpoints ``u = (k + 1/2) / SWEEP`` (no random draw), checked coarse to
+    fine (:func:`~pfik.ik.proposals.self_motion.sweep_levels`; module docstring).
     """
     g, m = start.shape
     copies = np.repeat(start, SWEEP, axis=0)
@@ -366,36 +331,7 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     ok, steps = self_motion_steps(view, np.arange(g * SWEEP), u)
     cand = (copies + steps).reshape(g, SWEEP, m)
     return _answer(spec, feasibility, start, cand, ok.reshape(g, SWEEP), aims[:, None],
-                   tolerance, levels=_levels(SWEEP, SWEEP_FIRST), chunk=SWEEP_CHUNK)
-
-
-_LEVELS: dict[tuple[int, int], list[NDArray[np.intp]]] = {}
-
-
-def _levels(n: int, first: int) -> list[NDArray[np.intp]]:
-    """The points ``0 .. n-1`` of an even grid in nested levels, coarse to fine.
-
-    Level 0 is every ``n / first``-th point from the middle of the first
-    ``n / first`` (a power of two), level 1 the points halfway between those,
-    and each later level the points halfway between all before it, so that
-    levels ``0 .. L`` are an even grid of ``first * 2^L`` points (read-only,
-    computed once per ``(n, first)``).
-
-    >>> [level.tolist() for level in _levels(8, 2)]
-    [[2, 6], [0, 4], [1, 3, 5, 7]]
-    """
-    if (n, first) not in _LEVELS:
-        step = n // first
-        k = np.arange(n)
-        levels = [k[step // 2::step], k[::step]] if step > 1 else [k]
-        s = step // 2
-        while s >= 2:
-            levels.append(k[s // 2::s])
-            s //= 2
-        for level in levels:
-            level.setflags(write=False)
-        _LEVELS[n, first] = levels
-    return _LEVELS[n, first]
+                   tolerance, levels=sweep_levels(SWEEP, SWEEP_FIRST), chunk=SWEEP_CHUNK)
 
 
 def fold_start(

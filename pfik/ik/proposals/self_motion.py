@@ -69,7 +69,7 @@ from numpy.typing import NDArray
 from pfik.ik.proposals.base import FloatArray, IntArray, Move, Proposal, View
 from pfik.ik.proposals.fold import turn_to
 
-__all__ = ["SelfMotion", "self_motion_steps", "stratified"]
+__all__ = ["SelfMotion", "self_motion_steps", "stratified", "sweep_levels"]
 
 
 def stratified(view: View, rows: IntArray, jitter: FloatArray) -> FloatArray:
@@ -146,6 +146,37 @@ def self_motion_steps(view: View, rows: IntArray, u: FloatArray) -> tuple[NDArra
     if not ok.all():
         steps[~ok] = 0.0
     return ok, steps
+
+
+_LEVELS: dict[tuple[int, int], list[IntArray]] = {}
+
+
+def sweep_levels(n: int, first: int) -> list[IntArray]:
+    """The points ``0 .. n-1`` of an even sweep of the family in nested levels, coarse to fine.
+
+    Level 0 is every ``n / first``-th point (a power of two) from the middle
+    of the first ``n / first``, level 1 the points halfway between those, and
+    each later level the points halfway between all before it: levels
+    ``0 .. L`` are an even grid of ``first * 2^L`` points, so a free stretch
+    of a fraction ``f`` of the family is hit by then once
+    ``f >= 1 / (first * 2^L)``. Stage 0 checks its sweep in this order
+    (:mod:`pfik.ik.direct`). Read-only arrays, computed once per ``(n, first)``.
+
+    >>> [level.tolist() for level in sweep_levels(8, 2)]
+    [[2, 6], [0, 4], [1, 3, 5, 7]]
+    """
+    if (n, first) not in _LEVELS:
+        step = n // first
+        k = np.arange(n)
+        levels = [k[step // 2::step], k[::step]] if step > 1 else [k]
+        s = step // 2
+        while s >= 2:
+            levels.append(k[s // 2::s])
+            s //= 2
+        for level in levels:
+            level.setflags(write=False)
+        _LEVELS[n, first] = levels
+    return _LEVELS[n, first]
 
 
 @dataclass(frozen=True)
