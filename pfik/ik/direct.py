@@ -7,20 +7,32 @@ it. From a start farther than ``far * reach`` from its target (scene units),
 this stage does that to the start pose alone, once for every joint
 ``j = 1 .. n-1`` and both elbows (``2 (n - 1)`` candidates; two joints at
 once for a target nearer the base than any one joint can fold), with the
-fold's own maths and no random draw. The candidates within ``tolerance`` that pass
-``fac()`` (joint limits, ``B``, one call of the collision checker for all of
-them) are answers; the one nearest the start in joint space wins, as in the
-weights stage (:func:`pfik.ik.best.remember_best`). When none of them is
-feasible and a checker is given, a second round folds bent copies of the start
-(joint 1, and the last joint, turned by each of :data:`BENDS`), the nearest
-candidates checked first, :data:`CHECK_CHUNK` per checker call; and when
-those collide too (a target deep in a narrow slot), a third round sweeps the
-start's self-motion family (:func:`pfik.ik.proposals.self_motion.self_motion_steps`
-at :data:`SWEEP` evenly spaced points, both elbows: for three links every exact
-solution of the target, one in each ``1 / SWEEP`` of the family), all checked
-in one call, the one nearest the start winning. A query it
-answers ends here, with ``iterations = 0``, and no particle cloud is ever
-built; the others go on to :func:`pfik.ik.stages.initialise` with the same
+fold's own maths and no random draw. The candidates within ``tolerance``
+that pass ``fac()`` (joint limits, ``B``, the collision checker: one call for
+all of them, or :data:`CHECK_CHUNK` at a time, the nearest first, for many)
+are answers; the one nearest the start in joint space wins, as in the weights
+stage (:func:`pfik.ik.best.remember_best`). When none of them is
+feasible and a checker is given, round 2 folds bent copies of the start
+(joint 1, and the last joint, turned by each of :data:`BENDS`; a copy bent at
+joint ``j`` is not folded at ``j``, which would give round 1's pose again);
+and where those collide too (a target deep in a narrow slot), round 3 sweeps
+the start's self-motion family
+(:func:`pfik.ik.proposals.self_motion.self_motion_steps` at :data:`SWEEP`
+evenly spaced points, both elbows: for three links every exact solution of
+the target, one in each ``1 / SWEEP`` of the family). Both check in steps,
+because the checker's cost grows with the poses it is given (about 0.1 ms a
+call plus 10 us a pose in the slots of ``benchmarks/_narrow_slots.py``, where
+most of them collide): round 2 the nearest first, :data:`CHECK_CHUNK` a call,
+up to the first call with a free one; round 3 coarse to fine
+(:func:`~pfik.ik.proposals.self_motion.sweep_levels`), :data:`SWEEP_FIRST`
+evenly spaced points, then those halfway between, and so on, up to the
+first level with a free one (more than :data:`SWEEP_CHUNK` the nearest
+first, that many a call). A wide free stretch so costs one small call, a
+narrow one about what one call of all :data:`SWEEP` would. The answer is the
+feasible candidate nearest the start of its round (rounds 1 and 2) or level
+(round 3); in a batch each round and level is one call for the starts still
+unanswered. A query stage 0 answers ends here, with ``iterations = 0``, and
+no particle cloud is ever built; the others go on to :func:`pfik.ik.stages.initialise` with the same
 ``rng``, untouched, so the rest of the solve is exactly the filter's.
 
 For one start the fold's few numbers are computed in Python scalars
@@ -60,9 +72,9 @@ from pfik.ik.cloud import FilterSpec, FloatArray, project
 from pfik.ik.feasibility import Feasibility
 from pfik.ik.proposals import view_of
 from pfik.ik.proposals.fold import OTHER_ELBOW, fold_steps, turn_to, turn_to_one
-from pfik.ik.proposals.self_motion import self_motion_steps
+from pfik.ik.proposals.self_motion import self_motion_steps, sweep_levels
 
-__all__ = ["BENDS", "SWEEP", "Direct", "fold_start"]
+__all__ = ["BENDS", "CHECK_CHUNK", "SWEEP", "SWEEP_CHUNK", "SWEEP_FIRST", "Direct", "fold_start"]
 
 _TWO_PI = 2.0 * np.pi
 
@@ -99,12 +111,18 @@ class Direct(NamedTuple):
 #: joint, of a copy of the start turned by each of these (radians) before folding.
 BENDS = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0, 4.0]) * np.pi / 4
 
-#: Candidates checked for collision per call when one start has many (round 2).
+#: Candidates checked for collision per call when one start has many (rounds 1 and 2).
 CHECK_CHUNK = 12
 
 #: Round 3 (when the bent copies' folds collide too): exact solutions of the
-#: target evenly spread over the start's self-motion family, all checked in one call.
+#: target evenly spread over the start's self-motion family, checked coarse to fine.
 SWEEP = 128
+
+#: Round 3's first level: this many of its points, evenly spaced, checked first.
+SWEEP_FIRST = 16
+
+#: Round 3: a level of more poses than this is checked this many per call, the nearest first.
+SWEEP_CHUNK = 32
 
 _PLAN: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]] = {}
 
@@ -187,13 +205,20 @@ def _fold_many(start: FloatArray, joints: NDArray[np.complex128], aims: NDArray[
 
 def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand: FloatArray,
             ok: NDArray[np.bool_], aims: complex | NDArray[np.complex128], tolerance: float,
-            dist: FloatArray | None = None, chunk: int = CHECK_CHUNK) -> Direct:
+            dist: FloatArray | None = None, levels: list[NDArray[np.intp]] | None = None,
+            chunk: int = CHECK_CHUNK) -> Direct:
     """Of candidates ``(G, K, n)`` (``ok``: where they fold), the feasible one within
-    ``tolerance`` nearest each start (``dist``: squared joint-space steps, when known)."""
+    ``tolerance`` nearest each start (``dist``: squared joint-space steps, when known).
+
+    ``levels`` (column indices, None: all in one): the candidates are checked
+    for collision level by level, each start's until a level holds a free one,
+    whose nearest is the answer (see :func:`_free`).
+    """
     g, _, m = cand.shape
     lengths, base = spec.chain.lengths, spec.base
     cand = project(cand, spec)
-    ee = forward_kinematics(cand, lengths, base).joints[..., -1]
+    kin = forward_kinematics(cand, lengths, base)
+    ee = kin.joints[..., -1]
     err = np.abs(ee - aims)
     good = err <= tolerance
     good &= ok
@@ -208,23 +233,9 @@ def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand:
         delta *= delta
         dist = np.add.reduce(delta, axis=2)
     if not feasibility.free_space:
-        idx = good.nonzero()
-        passes = feasibility.cheap(cand[idx], forward_kinematics(cand[idx], lengths, base))
-        sub = passes.nonzero()[0]
-        if feasibility.checker is not None and sub.size:
-            if g == 1 and sub.size > chunk:
-                # One start, many candidates (round 2): the nearest first, a chunk
-                # at a time; those after the first free one cannot win.
-                sub = sub[np.argsort(dist[idx][sub], kind="stable")]
-                passes[:] = False
-                for lo in range(0, sub.size, chunk):
-                    part = sub[lo:lo + chunk]
-                    passes[part] = ~feasibility.collides(cand[idx][part])
-                    if np.count_nonzero(passes[part]):
-                        break
-            else:
-                passes[sub] = ~feasibility.collides(cand[idx][sub])
-        good[idx] = passes
+        good &= feasibility.cheap(cand, kin)
+        if feasibility.checker is not None and np.count_nonzero(good):
+            good = _free(feasibility, cand, good, dist, levels, chunk)
     dist[~good] = np.inf
     chosen = dist.argmin(axis=1)
     if g == 1:
@@ -239,10 +250,49 @@ def _answer(spec: FilterSpec, feasibility: Feasibility, start: FloatArray, cand:
                   np.where(found, err[rows, chosen], np.inf), cand, np.where(found, chosen, -1))
 
 
+def _free(feasibility: Feasibility, cand: FloatArray, good: NDArray[np.bool_], dist: FloatArray,
+          levels: list[NDArray[np.intp]] | None, chunk: int) -> NDArray[np.bool_]:
+    """Which of the candidates ``good`` ``(G, K)`` are checked and free of collision.
+
+    Level by level (``levels``: column indices; None: one level of all), each
+    start's until a level holds a free candidate: the later ones cannot give
+    the answer. For one start, a level of more than ``chunk`` is checked the
+    nearest first, ``chunk`` per call, up to the first call with a free one
+    (those after it cannot be nearer). Unchecked candidates come back False.
+    """
+    free = np.zeros_like(good)
+    if good.shape[0] == 1:  # one start (a solve): the nearest first, up to the first free one
+        for cols in (None,) if levels is None else levels:
+            at = good[0].nonzero()[0] if cols is None else cols[good[0, cols]]
+            if at.size > chunk:
+                at = at[np.argsort(dist[0, at], kind="stable")]
+            for lo in range(0, at.size, chunk):
+                part = at[lo:lo + chunk]
+                ok = ~feasibility.collides(cand[0, part])
+                free[0, part] = ok
+                if np.count_nonzero(ok):
+                    return free
+        return free
+    pending = np.ones(good.shape[0], dtype=bool)
+    for cols in (None,) if levels is None else levels:  # a batch: each level in one call
+        rows, at = (good if cols is None else good[:, cols] & pending[:, None]).nonzero()
+        if cols is not None:
+            at = cols[at]
+        free[rows, at] = ~feasibility.collides(cand[rows, at])
+        pending &= ~np.logical_or.reduce(free, axis=1)
+        if not np.count_nonzero(pending):
+            break
+    return free
+
+
 def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
           aims: NDArray[np.complex128], tolerance: float) -> Direct:
     """Round 2: the folds of bent copies of each start (joint 1 or the last turned by each
-    of ``BENDS``), for starts whose own folds all failed (collided, mostly)."""
+    of ``BENDS``), for starts whose own folds all failed (collided, mostly).
+
+    A copy bent at joint ``j`` is not folded at ``j`` again: that fold sets
+    joint ``j`` afresh and gives round 1's pose (both elbows), known to fail.
+    """
     g, m = start.shape
     joint, elbow, cols = _plan(m)
     bend = [1, m - 1] if m > 2 else [1]
@@ -259,8 +309,9 @@ def _bent(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     if m > 2 and np.count_nonzero(lost):  # a target near the base: two joints
         ok2, steps = _two_joints(spec, copies[lost], aim[lost], k)
         cand[lost], ok[lost] = steps.reshape(-1, k, m), ok2.reshape(-1, k)
-    return _answer(spec, feasibility, start, cand.reshape(g, b * k, m), ok.reshape(g, b * k),
-                   aims[:, None], tolerance)
+    keep = joint[None, :] != np.repeat(bend, len(BENDS))[:, None]  # (B, K): the new folds
+    cand, ok = cand.reshape(g, b, k, m)[:, keep], ok.reshape(g, b, k)[:, keep]
+    return _answer(spec, feasibility, start, cand, ok, aims[:, None], tolerance)
 
 
 def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
@@ -268,10 +319,8 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     """Round 3: :data:`SWEEP` exact solutions spread evenly over each start's family.
 
     The self-motion family of :mod:`pfik.ik.proposals.self_motion` at the
-    midpoints ``u = (k + 1/2) / SWEEP`` (no random draw): for three links the
-    target's whole family of solutions, in the base heading, both elbows; a
-    free stretch of at least ``1 / SWEEP`` of it is always hit. One checker
-    call tests them all (they are many and most collide, where this round runs).
+    midpoints ``u = (k + 1/2) / SWEEP`` (no random draw), checked coarse to
+    fine (:func:`~pfik.ik.proposals.self_motion.sweep_levels`; module docstring).
     """
     g, m = start.shape
     copies = np.repeat(start, SWEEP, axis=0)
@@ -282,7 +331,7 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     ok, steps = self_motion_steps(view, np.arange(g * SWEEP), u)
     cand = (copies + steps).reshape(g, SWEEP, m)
     return _answer(spec, feasibility, start, cand, ok.reshape(g, SWEEP), aims[:, None],
-                   tolerance, chunk=SWEEP)
+                   tolerance, levels=sweep_levels(SWEEP, SWEEP_FIRST), chunk=SWEEP_CHUNK)
 
 
 def fold_start(
@@ -356,13 +405,17 @@ def _merge(hit: Direct, rows: NDArray[np.intp], more: Direct) -> Direct:
     still indexes ``candidates``).
     """
     g, k, m = hit.candidates.shape
+    chosen = np.where(more.found, more.chosen + k, -1)
+    if g == 1:  # one solve (rows is [0]): the later round's answer as it is
+        return more._replace(candidates=np.concatenate((hit.candidates, more.candidates), axis=1),
+                             chosen=chosen)
     cand = np.concatenate((hit.candidates, np.full((g, more.candidates.shape[1], m), np.nan)),
                           axis=1)
     cand[rows, k:] = more.candidates
-    found, theta, ee, error, chosen = (hit.found.copy(), hit.theta.copy(),
+    found, theta, ee, error, picked = (hit.found.copy(), hit.theta.copy(),
                                        hit.end_effector.copy(), hit.error.copy(),
                                        hit.chosen.copy())
     found[rows], theta[rows], ee[rows], error[rows] = (more.found, more.theta, more.end_effector,
                                                        more.error)
-    chosen[rows] = np.where(more.found, more.chosen + k, -1)
-    return Direct(found, theta, ee, error, cand, chosen)
+    picked[rows] = chosen
+    return Direct(found, theta, ee, error, cand, picked)
