@@ -592,11 +592,12 @@ def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
         "the cases of cases() lie in 1.1-9.9 % (15 of 16 above 4 %), so a second set, "
         "cases(spread=True), has four cases in each of four bins from 0.5 % to 10 % (pfik and "
         "rtb only)",
-        "narrow slots, pfik: in clutter, while every particle of a cloud is farther than "
-        "0.2 reach from the target, the particles are put on the target's family of exact "
-        "solutions, stratified over it (pfik.ik.proposals.SelfMotion), and one checker call "
-        "tests the batch; the closed-end target is then found when a batch hits the free "
-        "stretch, about 25 f per iteration for a free fraction f",
+        "narrow slots, pfik: stage 0 (pfik.ik.direct) answers these before any cloud "
+        "(mean_iterations 0): the start's folds, then the folds of bent copies of it, then "
+        "128 exact solutions spread over the start's self-motion family, checked coarse to "
+        "fine (16, 16, 32, 64 points) up to the first level with a free pose; where stage 0 "
+        "fails, the cloud puts its particles on the family (pfik.ik.proposals.SelfMotion) "
+        "while all of them are far from the target",
         f"ikpy is slow: it ran on the first {n_slow} targets (free) / {n_slow // 2} (cluttered)",
         "robotics-toolbox: one search from the zero pose (slimit=1) in free space; "
         "tol = 0.5 (tol/2)^2 as its residual is 0.5 |e|^2",
