@@ -98,7 +98,9 @@ def test_a_turned_horn_is_solved_without_collisions(turn):
 @needs_ompl
 def test_the_fallback_finds_a_path_where_a_starved_filter_gives_up():
     scene = pfik.load_scene("gap")
-    starved = dict(particles=1, iterations=1, final_iterations=1, attempts=1, rng=0)
+    # The paper's filter (no stage 0) with one particle and one iteration a stage.
+    starved = dict(method="paper", particles=1, iterations=1, final_iterations=1, attempts=1,
+                   rng=0)
     paper = pfik.plan(scene, **starved)
     assert not paper.reached and paper.reason == "arm_could_not_follow"
     result = pfik.plan(scene, fallback="ompl", fallback_time=30.0, **starved)
@@ -184,7 +186,8 @@ def test_joint_search_refuses_an_unknown_planner():
 
 @needs_ompl
 def test_a_plan_file_keeps_which_method_found_the_path(tmp_path):
-    starved = dict(particles=1, iterations=1, final_iterations=1, attempts=1, rng=0)
+    starved = dict(method="paper", particles=1, iterations=1, final_iterations=1, attempts=1,
+                   rng=0)
     result = pfik.plan(pfik.load_scene("gap"), fallback="ompl", fallback_time=30.0, **starved)
     back = pfik.load_plan(pfik.save_plan(result, tmp_path / "gap.json"))
     assert back.found_by == result.found_by == "ompl:RRTConnect"

@@ -77,7 +77,7 @@ def test_stage_0_folds_the_start_onto_far_targets_and_draws_nothing(target):
 
 
 def test_near_targets_are_left_to_the_cloud():
-    # The planner's steps (reach / 24) never take stage 0: they stay the filter's.
+    # The planner's steps (reach / 24) from a bent pose never take stage 0: they stay the filter's.
     pf = ParticleFilterIK(ARM)
     start = np.array([0.3, 0.4, 0.2])
     near = ARM.end_effector(start) + ARM.reach / 24 * np.array([0.6, 0.8])
@@ -89,6 +89,29 @@ def test_near_targets_are_left_to_the_cloud():
                                                       max_iterations=5, rng=seed)
         np.testing.assert_array_equal(a.configuration, b.configuration)
         assert (a.error, a.iterations) == (b.error, b.iterations)
+
+
+@pytest.mark.parametrize("start", [[0.0, 0.0, 0.0], [0.7, 0.0, 0.0], [0.4, np.pi, -np.pi]])
+@pytest.mark.parametrize("direction", [1.0, 0.8 + 0.6j, 0.8 - 0.6j])
+def test_near_targets_of_a_straight_start_are_folded(start, direction):
+    # Links on one line: the Jacobian has rank one, no damped least-squares step
+    # changes the distance to the base, so stage 0 folds near targets there too,
+    # in one batch as in one solve.
+    pf = ParticleFilterIK(ARM)
+    start = np.array(start)
+    tip = complex(*ARM.end_effector(start))
+    target = tip - 0.05 * ARM.reach * direction * tip / abs(tip)  # towards the base
+    t = np.array([[target.real, target.imag]])
+    one = fold_start(pf.spec, pf.feasibility, start[None], t, 1e-9, pf.spec.direct)
+    assert one.found[0] and one.error[0] < 1e-9
+    two = fold_start(pf.spec, pf.feasibility, np.repeat(start[None], 2, axis=0),
+                     np.repeat(t, 2, axis=0), 1e-9, pf.spec.direct)
+    assert two.found.all() and (two.error < 1e-9).all()
+    # (on a line the two elbows tie: a batch may take the mirror image, as far from the start)
+    step = [np.linalg.norm(stages.wrap_exact(q - start)) for q in (one.theta[0], two.theta[0])]
+    assert step[0] == pytest.approx(step[1], abs=1e-9)
+    bent = start + np.array([0.0, 1e-3, 0.0])  # off the line: the cloud's again
+    assert not fold_start(pf.spec, pf.feasibility, bent[None], t, 1e-9, pf.spec.direct).found[0]
 
 
 def test_where_stage_0_fails_the_solve_is_the_filter_s_bit_for_bit():

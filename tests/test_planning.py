@@ -148,7 +148,13 @@ def test_the_record_holds_each_filter_run_and_does_not_change_the_plan(scenes):
     assert records and {r.trajectory for r in records} == set(range(len(recorded.trajectories)))
     n, m = recorded.parameters.particles, scene.chain.n_links
     for r in records:
-        assert r.particles.shape == (n, m) and r.weights.shape == (n,)
+        # A run stage 0 answered (the first stage, from the straight R_0) built no
+        # cloud: its record holds the one pose, of weight 1.
+        direct = r.particles.shape == (1, m)
+        assert direct or (r.particles.shape == (n, m) and r.weights.shape == (n,))
+        if direct:
+            assert r.target_index == 0 and r.weights.tolist() == [1.0]
+            assert np.array_equal(r.particles[0], r.configuration)
         assert r.weights.sum() == pytest.approx(1.0)
         traj = recorded.trajectories[r.trajectory]
         assert (r.index, r.attempt) == (traj.index, traj.attempt)

@@ -4,6 +4,9 @@ The ``"pfik"`` preset's guided particles fold when they are far from the
 target (:mod:`pfik.ik.proposals.fold`): turn one joint so that the
 end-effector is as far from the base as the target, then swing the base onto
 it. From a start farther than ``far * reach`` from its target (scene units),
+or from a start whose links lie on one line (straight or folded back:
+there the Jacobian has rank one, so no damped least-squares step can change
+the end-effector's distance to the base, and the fold is the move that can),
 this stage does that to the start pose alone, once for every joint
 ``j = 1 .. n-1`` and both elbows (``2 (n - 1)`` candidates; two joints at
 once for a target nearer the base than any one joint can fold), with the
@@ -45,8 +48,9 @@ Honest accounting: from the zero pose of ``benchmarks/ik.py`` this
 closed-form stage -- not the particle filter -- answers nearly every query,
 in free space and in its cluttered scene alike (``mean_iterations`` there is
 close to 0). The cloud does the work when every fold collides or breaks a
-limit, and for near targets: the planner's steps (``reach / 24`` apart) never
-use this stage. The paper's preset has no such stage (its ``spec.direct`` is None).
+limit, and for near targets: of the planner's steps (``reach / 24`` apart)
+only the first, from a straight ``R_0``, takes this stage. The paper's
+preset has no such stage (its ``spec.direct`` is None).
 
 Examples
 --------
@@ -61,6 +65,7 @@ Examples
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import NamedTuple
 
@@ -123,6 +128,11 @@ SWEEP_FIRST = 16
 
 #: Round 3: a level of more poses than this is checked this many per call, the nearest first.
 SWEEP_CHUNK = 32
+
+#: Links whose directions differ by at most this sine lie on one line: there the
+#: Jacobian has rank one and no damped least-squares step can change the
+#: end-effector's distance to the base, so stage 0 folds near targets too.
+COLLINEAR = 1e-9
 
 _PLAN: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]] = {}
 
@@ -334,6 +344,23 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
                    tolerance, levels=sweep_levels(SWEEP, SWEEP_FIRST), chunk=SWEEP_CHUNK)
 
 
+def _straight_one(points: list[complex]) -> bool:
+    """Whether the links of one pose (joint positions ``points``) lie on one line."""
+    v0 = points[1] - points[0]
+    for a, b in itertools.pairwise(points[1:]):
+        v = b - a
+        if abs((v * v0.conjugate()).imag) > COLLINEAR * abs(v) * abs(v0):
+            return False
+    return True
+
+
+def _straight(joints: NDArray[np.complex128]) -> NDArray[np.bool_]:
+    """:func:`_straight_one` of ``G`` poses, joint positions ``(G, n + 1)``."""
+    v = np.diff(joints, axis=1)
+    cross = (v[:, 1:] * v[:, :1].conj()).imag
+    return np.all(np.abs(cross) <= COLLINEAR * np.abs(v[:, 1:]) * np.abs(v[:, :1]), axis=1)
+
+
 def fold_start(
     spec: FilterSpec,
     feasibility: Feasibility,
@@ -344,8 +371,9 @@ def fold_start(
 ) -> Direct:
     """Stage 0: the closed-form folds of each start ``(G, n)`` towards its target ``(G, 2)``.
 
-    Only starts farther than ``far * reach`` and than ``tolerance`` from
-    their target are folded (the others get ``found = False``). Draws
+    Only starts farther than ``tolerance`` from their target, and farther
+    than ``far * reach`` or with their links on one line, are folded (the
+    others get ``found = False``). Draws
     nothing. See the module docstring.
     """
     g, m = start.shape
@@ -360,7 +388,8 @@ def fold_start(
     if g == 1:  # one solve: Python scalars for the fold's few numbers
         aim = complex(target[0, 0], target[0, 1])
         points = joints[0].tolist()
-        if not abs(aim - points[-1]) > reach:
+        gap = abs(aim - points[-1])
+        if not (gap > reach or (gap > tolerance and _straight_one(points))):
             return _none(g, m)
         aims = np.array([aim])
         one = _fold_one(start, points, aim, base, joint, cols)
@@ -371,7 +400,8 @@ def fold_start(
         far_clouds = None
     else:
         aims = target[:, 0] + 1j * target[:, 1]
-        far_clouds = np.abs(aims - joints[:, -1]) > reach
+        gap = np.abs(aims - joints[:, -1])
+        far_clouds = (gap > reach) | ((gap > tolerance) & _straight(joints))
         if not np.count_nonzero(far_clouds):
             return _none(g, m)
         cand, ok = _fold_many(start, joints, aims, base, joint, elbow, cols)

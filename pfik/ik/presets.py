@@ -21,13 +21,14 @@ The same names are used by :func:`pfik.ik.solve_ik` (``method=``),
     cloning is selection enough with guided particles, and over 600 random
     targets resampling on top of it gave no fewer iterations); a stuck cloud
     is re-spread after 3 iterations. Before any cloud, stage 0
-    (``direct``, on with the fold, :mod:`pfik.ik.direct`) folds the start pose itself in
-    closed form when the target is far (and, if all of those collide, bent
-    copies of it): from a far start that engineering addition, not the
-    particle filter, answers nearly every query, in free space and in
-    ``benchmarks/ik.py``'s clutter; the cloud works where the folds collide
-    or break a limit, and on near targets (the planner's steps). In clutter
-    (the filter has a collision checker), while every particle of a cloud is
+    (``direct``, on with the fold, :mod:`pfik.ik.direct`) folds the start
+    pose itself in closed form when the target is far or the start straight
+    (and, if all of those collide, bent copies of it): from a far start that
+    engineering addition, not the particle filter, answers nearly every
+    query, in free space and in ``benchmarks/ik.py``'s clutter; the cloud
+    works where the folds collide or break a limit, and on near targets (the
+    planner's steps after its first). In clutter (the filter has a collision
+    checker), while every particle of a cloud is
     farther than ``0.2 * reach`` from the target, the particles, guided or
     walking, are instead put on the target's family of exact solutions,
     spread evenly over it (:class:`~pfik.ik.proposals.SelfMotion`): where the
