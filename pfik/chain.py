@@ -14,6 +14,7 @@ Lengths, positions and thickness are in scene units.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -22,7 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from pfik._validate import as_finite_array, as_number
 
-__all__ = ["Chain", "Kinematics", "forward_kinematics", "wrap_angles"]
+__all__ = ["COLLINEAR", "Chain", "Kinematics", "collinear", "collinear_one", "forward_kinematics",
+           "wrap_angles"]
 
 FloatArray = NDArray[np.float64]
 
@@ -124,6 +126,49 @@ def forward_kinematics(
     if base:
         joints[..., 1:] += base
     return Kinematics(phi, heading, joints)
+
+
+#: Links whose directions differ by at most this sine lie on one line (:func:`collinear`).
+COLLINEAR = 1e-9
+
+
+def collinear(joints: NDArray[np.complex128]) -> NDArray[np.bool_]:
+    """Whether the links of each pose lie on one line (straight, or folded back on itself).
+
+    There the position Jacobian has rank one: turning the joints moves the
+    end-effector only across the line, never nearer the base or farther from
+    it, to first order.
+
+    Parameters
+    ----------
+    joints : (G, n + 1) complex ndarray
+        Joint positions of ``G`` poses, e.g. ``forward_kinematics(...).joints``.
+
+    Returns
+    -------
+    (G,) ndarray of bool
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lengths = np.array([1.0, 0.8, 0.6])
+    >>> poses = np.array([[0.3, 0.0, 0.0], [0.3, np.pi, 0.0], [0.3, 0.2, 0.0]])
+    >>> collinear(forward_kinematics(poses, lengths).joints).tolist()
+    [True, True, False]
+    """
+    v = np.diff(joints, axis=1)
+    cross = (v[:, 1:] * v[:, :1].conj()).imag
+    return np.all(np.abs(cross) <= COLLINEAR * np.abs(v[:, 1:]) * np.abs(v[:, :1]), axis=1)
+
+
+def collinear_one(points: list[complex]) -> bool:
+    """:func:`collinear` of one pose given as a list of joint positions, in Python scalars."""
+    v0 = points[1] - points[0]
+    for a, b in itertools.pairwise(points[1:]):
+        v = b - a
+        if abs((v * v0.conjugate()).imag) > COLLINEAR * abs(v) * abs(v0):
+            return False
+    return True
 
 
 class Chain:

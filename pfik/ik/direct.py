@@ -1,56 +1,43 @@
 r"""Stage 0 of pfik's preset: fold the start pose itself, in closed form, before any cloud.
 
-The ``"pfik"`` preset's guided particles fold when they are far from the
-target (:mod:`pfik.ik.proposals.fold`): turn one joint so that the
-end-effector is as far from the base as the target, then swing the base onto
-it. From a start farther than ``far * reach`` from its target (scene units),
-or from a start whose links lie on one line (straight or folded back:
-there the Jacobian has rank one, so no damped least-squares step can change
-the end-effector's distance to the base, and the fold is the move that can),
-this stage does that to the start pose alone, once for every joint
-``j = 1 .. n-1`` and both elbows (``2 (n - 1)`` candidates; two joints at
-once for a target nearer the base than any one joint can fold), with the
-fold's own maths and no random draw. The candidates within ``tolerance``
-that pass ``fac()`` (joint limits, ``B``, the collision checker: one call for
-all of them, or :data:`CHECK_CHUNK` at a time, the nearest first, for many)
-are answers; the one nearest the start in joint space wins, as in the weights
-stage (:func:`pfik.ik.best.remember_best`). When none of them is
-feasible and a checker is given, round 2 folds bent copies of the start
-(joint 1, and the last joint, turned by each of :data:`BENDS`; a copy bent at
-joint ``j`` is not folded at ``j``, which would give round 1's pose again);
-and where those collide too (a target deep in a narrow slot), round 3 sweeps
-the start's self-motion family
-(:func:`pfik.ik.proposals.self_motion.self_motion_steps` at :data:`SWEEP`
-evenly spaced points, both elbows: for three links every exact solution of
-the target, one in each ``1 / SWEEP`` of the family). Both check in steps,
-because the checker's cost grows with the poses it is given (about 0.1 ms a
-call plus 10 us a pose in the slots of ``benchmarks/_narrow_slots.py``, where
-most of them collide): round 2 the nearest first, :data:`CHECK_CHUNK` a call,
-up to the first call with a free one; round 3 coarse to fine
-(:func:`~pfik.ik.proposals.self_motion.sweep_levels`), :data:`SWEEP_FIRST`
-evenly spaced points, then those halfway between, and so on, up to the
-first level with a free one (more than :data:`SWEEP_CHUNK` the nearest
-first, that many a call). A wide free stretch so costs one small call, a
-narrow one about what one call of all :data:`SWEEP` would. The answer is the
-feasible candidate nearest the start of its round (rounds 1 and 2) or level
-(round 3); in a batch each round and level is one call for the starts still
-unanswered. A query stage 0 answers ends here, with ``iterations = 0``, and
-no particle cloud is ever built; the others go on to :func:`pfik.ik.stages.initialise` with the same
-``rng``, untouched, so the rest of the solve is exactly the filter's.
+The ``"pfik"`` preset's guided particles fold when far from the target
+(:mod:`pfik.ik.proposals.fold`): turn one joint so that the end-effector is
+as far from the base as the target, then swing the base onto it. This stage
+does that to the start pose alone when it is farther than ``far * reach``
+from its target (scene units), or when its links lie on one line
+(:func:`pfik.chain.collinear`: there no damped least-squares step can change
+the end-effector's distance to the base). Round 1 folds each joint
+``j = 1 .. n-1``, both elbows (two joints at once for a target nearer the
+base than one joint can fold), with no random draw; the candidates within
+``tolerance`` that pass ``fac()`` are answers, and the one nearest the start
+in joint space wins, as in :func:`pfik.ik.best.remember_best`. With a
+checker, when all of them fail, round 2 folds bent copies of the start
+(joint 1 and the last joint turned by each of :data:`BENDS`; a copy bent at
+``j`` is not folded at ``j``, which would repeat round 1), and round 3 sweeps
+the start's self-motion family at :data:`SWEEP` evenly spaced points
+(:func:`pfik.ik.proposals.self_motion.self_motion_steps`; for three links
+every exact solution, one in each ``1 / SWEEP`` of the family).
 
-For one start the fold's few numbers are computed in Python scalars
-(:func:`~pfik.ik.proposals.fold.turn_to_one`, the law of cosines of
-:func:`~pfik.ik.proposals.fold.turn_to` term for term): on a handful of
-numbers numpy's overhead per call, not the arithmetic, would be the cost.
-Forward kinematics stays :func:`pfik.chain.forward_kinematics`.
+The checker's cost grows with the poses it is given (about 0.1 ms a call
+plus 10 us a pose in the slots of ``benchmarks/_narrow_slots.py``), so the
+rounds check in steps: round 2 the nearest first, :data:`CHECK_CHUNK` a call;
+round 3 coarse to fine (:func:`~pfik.ik.proposals.self_motion.sweep_levels`:
+:data:`SWEEP_FIRST` points, then those halfway between, ..., at most
+:data:`SWEEP_CHUNK` a call), up to the first call or level with a free pose,
+whose nearest feasible candidate is the answer. In a batch each round and
+level is one call for the starts still unanswered. An answered query ends
+here with ``iterations = 0`` and no cloud; the others go on to
+:func:`pfik.ik.stages.initialise` with ``rng`` untouched, exactly the
+filter's. For one start the fold's few numbers are Python scalars
+(:func:`~pfik.ik.proposals.fold.turn_to_one`): on a handful of numbers
+numpy's overhead per call would be the cost.
 
 Honest accounting: from the zero pose of ``benchmarks/ik.py`` this
 closed-form stage -- not the particle filter -- answers nearly every query,
-in free space and in its cluttered scene alike (``mean_iterations`` there is
-close to 0). The cloud does the work when every fold collides or breaks a
-limit, and for near targets: of the planner's steps (``reach / 24`` apart)
-only the first, from a straight ``R_0``, takes this stage. The paper's
-preset has no such stage (its ``spec.direct`` is None).
+in free space and in clutter (``mean_iterations`` close to 0). The cloud
+works where every fold collides or breaks a limit, and on near targets: of
+the planner's steps (``reach / 24`` apart) only the first, from a straight
+``R_0``, takes this stage. The paper's preset has none (``spec.direct`` is None).
 
 Examples
 --------
@@ -65,14 +52,13 @@ Examples
 
 from __future__ import annotations
 
-import itertools
 import math
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from pfik.chain import forward_kinematics
+from pfik.chain import collinear, collinear_one, forward_kinematics
 from pfik.ik.cloud import FilterSpec, FloatArray, project
 from pfik.ik.feasibility import Feasibility
 from pfik.ik.proposals import view_of
@@ -128,11 +114,6 @@ SWEEP_FIRST = 16
 
 #: Round 3: a level of more poses than this is checked this many per call, the nearest first.
 SWEEP_CHUNK = 32
-
-#: Links whose directions differ by at most this sine lie on one line: there the
-#: Jacobian has rank one and no damped least-squares step can change the
-#: end-effector's distance to the base, so stage 0 folds near targets too.
-COLLINEAR = 1e-9
 
 _PLAN: dict[int, tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]] = {}
 
@@ -344,23 +325,6 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
                    tolerance, levels=sweep_levels(SWEEP, SWEEP_FIRST), chunk=SWEEP_CHUNK)
 
 
-def _straight_one(points: list[complex]) -> bool:
-    """Whether the links of one pose (joint positions ``points``) lie on one line."""
-    v0 = points[1] - points[0]
-    for a, b in itertools.pairwise(points[1:]):
-        v = b - a
-        if abs((v * v0.conjugate()).imag) > COLLINEAR * abs(v) * abs(v0):
-            return False
-    return True
-
-
-def _straight(joints: NDArray[np.complex128]) -> NDArray[np.bool_]:
-    """:func:`_straight_one` of ``G`` poses, joint positions ``(G, n + 1)``."""
-    v = np.diff(joints, axis=1)
-    cross = (v[:, 1:] * v[:, :1].conj()).imag
-    return np.all(np.abs(cross) <= COLLINEAR * np.abs(v[:, 1:]) * np.abs(v[:, :1]), axis=1)
-
-
 def fold_start(
     spec: FilterSpec,
     feasibility: Feasibility,
@@ -389,7 +353,7 @@ def fold_start(
         aim = complex(target[0, 0], target[0, 1])
         points = joints[0].tolist()
         gap = abs(aim - points[-1])
-        if not (gap > reach or (gap > tolerance and _straight_one(points))):
+        if not (gap > reach or (gap > tolerance and collinear_one(points))):
             return _none(g, m)
         aims = np.array([aim])
         one = _fold_one(start, points, aim, base, joint, cols)
@@ -401,7 +365,7 @@ def fold_start(
     else:
         aims = target[:, 0] + 1j * target[:, 1]
         gap = np.abs(aims - joints[:, -1])
-        far_clouds = (gap > reach) | ((gap > tolerance) & _straight(joints))
+        far_clouds = (gap > reach) | ((gap > tolerance) & collinear(joints))
         if not np.count_nonzero(far_clouds):
             return _none(g, m)
         cand, ok = _fold_many(start, joints, aims, base, joint, elbow, cols)
