@@ -152,7 +152,7 @@ _LEVELS: dict[tuple[int, int], list[IntArray]] = {}
 
 
 def sweep_levels(n: int, first: int) -> list[IntArray]:
-    """The points ``0 .. n-1`` of an even sweep of the family in nested levels, coarse to fine.
+    """The points ``0`` to ``n - 1`` of an even sweep of the family in nested levels, coarse to fine.
 
     Level 0 is every ``n / first``-th point (a power of two) from the middle
     of the first ``n / first``, level 1 the points halfway between those, and
