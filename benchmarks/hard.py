@@ -159,9 +159,31 @@ def main(quick: bool = False) -> None:
         "OMPL's RRTConnect took over after the filter (after a withdrawal or not).",
         "Measured on a 2-core machine shared with other agents: times are under load.",
         "collisions: poses and motions the independent shapely re-check (0.0005 rad) finds.",
+        *verdicts(table.rows),
     ]
     table.write()
     _figure(figure_rows, results_dir(quick) / "hard.png")
+
+
+def verdicts(rows: list[dict]) -> list[str]:
+    """The issue's targets, one line per family: every seed solved, no collision, a median
+    no slower than OMPL's, and at most 1 s for n <= 10."""
+    lines = []
+    for family in dict.fromkeys(r["family"] for r in rows):
+        rs = [r for r in rows if r["family"] == family]
+        slower = [f"{r['n']} (ratio {float(r['time_ratio']):.2f})" for r in rs
+                  if float(r["time_ratio"]) > 1]
+        small = [float(r["pfik_median_s"]) for r in rs if int(r["n"]) <= 10]
+        unsolved = [str(r["n"]) for r in rs if len(set(r["pfik_solved"].split("/"))) > 1]
+        collisions = sum(int(r["pfik_collisions"]) for r in rs)
+        met = not slower and not unsolved and collisions == 0 and max(small, default=0) <= 1.0
+        lines.append(
+            f"Targets, {family} n = {rs[0]['n']}-{rs[-1]['n']} (every seed, 0 collisions, median "
+            f"<= OMPL's, <= 1 s for n <= 10): {'met' if met else 'NOT met'} (largest median for "
+            f"n <= 10: {max(small, default=float('nan')):.2f} s; collisions {collisions}"
+            + (f"; slower than OMPL at n = {', '.join(slower)}" if slower else "")
+            + (f"; not every seed solved at n = {', '.join(unsolved)}" if unsolved else "") + ").")
+    return lines
 
 
 def _figure(rows: list[tuple], path: Path) -> None:
