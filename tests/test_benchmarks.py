@@ -62,3 +62,20 @@ def test_the_machine_check_runs_its_two_processes_and_ends_them(monkeypatch):
     # A ratio of two CPU times of the same loop: positive and finite whatever the machine does.
     assert 0.2 < ratio < 5.0
     assert children() <= before
+
+
+def test_the_hard_benchmark_states_each_family_s_verdict(monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCHMARKS.parent / "tests"))
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    hard = importlib.import_module("hard")
+
+    def row(family, n, solved="10/10", median=0.1, ratio=0.5, collisions=0):
+        return dict(family=family, n=n, pfik_solved=solved, pfik_median_s=median,
+                    time_ratio=ratio, pfik_collisions=collisions)
+
+    lines = hard.verdicts([row("horn", 4), row("horn", 12, median=2.0),
+                           row("hairpin", 6, ratio=2.5), row("hairpin", 8, solved="9/10")])
+    assert lines[0].startswith("Targets, horn n = 4-12 ") and ": met (" in lines[0]
+    assert ": NOT met (" in lines[1]
+    assert lines[1].endswith("slower than OMPL at n = 6 (ratio 2.50); "
+                             "not every seed solved at n = 8).")
