@@ -8,7 +8,8 @@ and builds its :class:`~pfik.ik.cloud.FilterSpec`; :func:`as_vector` and
 Examples
 --------
 >>> import pfik
->>> filter_spec(pfik.Chain([1.0, 1.0]), guided=0.0).ess_threshold  # the paper's selection
+>>> from pfik.ik import ParticleFilterIK
+>>> ParticleFilterIK(pfik.Chain([1.0, 1.0]), guided=0.0).spec.ess_threshold  # the paper's selection
 0.5
 >>> check_limits(1e-3, 50)
 (0.001, 50)
@@ -68,23 +69,27 @@ def check_limits(tolerance: float, max_iterations: int) -> tuple[float, int]:
 def filter_spec(
     chain: Chain,
     *,
-    n_particles: int = 25,
-    sigma: float = 0.03,
-    resampling: str = "systematic",
-    ess_threshold: float | None = None,
-    guided: float = 0.75,
-    adaptive: bool = True,
-    start_scale: float = np.pi,
-    damping: Any = (0.002, 0.2),
-    patience: int | None = 3,
-    swing: bool = True,
-    fold: float | None = 0.2,
-    proposals: Sequence[tuple[float, Proposal]] | None = None,
-    direct: bool | None = None,
-    self_motion: float | None = None,
-    clutter: bool = True,
+    n_particles: int,
+    sigma: float,
+    resampling: str,
+    ess_threshold: float | None,
+    guided: float,
+    adaptive: bool,
+    start_scale: float,
+    damping: Any,
+    patience: int | None,
+    swing: bool,
+    fold: float | None,
+    proposals: Sequence[tuple[float, Proposal]] | None,
+    direct: bool | None,
+    self_motion: float | None,
+    clutter: bool,
 ) -> FilterSpec:
-    """The :class:`FilterSpec` of :class:`pfik.ik.ParticleFilterIK`'s options (see there)."""
+    """The :class:`FilterSpec` of :class:`pfik.ik.ParticleFilterIK`'s options (see there).
+
+    Every option is given: their defaults are declared once, in the
+    signature of :class:`~pfik.ik.ParticleFilterIK`.
+    """
     if not isinstance(chain, Chain):
         raise ValueError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
     if not is_integer(n_particles) or n_particles < 1:
