@@ -145,8 +145,10 @@ def test_a_new_spacing_recomputes_the_targets_and_drops_the_run(model):
 def test_other_parameters_keep_the_run_but_mark_it_stale(model):
     assert model.run()[0]
     assert not model.stale
+    before = model.preprocessing
     model.set_parameter("particles", 10)
     assert model.result is not None and model.stale
+    assert model.preprocessing is before  # the filter's parameters leave the paths as they were
     assert model.outcome()[1][-1] == "(parameters changed since this run: press Run again)"
 
 

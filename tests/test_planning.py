@@ -24,6 +24,7 @@ from pfik.planning import (
     make_filters,
     prepare,
 )
+from pfik.planning.prepare import PREPARE_PARAMETERS
 
 REACHED = ("corridor", "gap", "cluttered")
 
@@ -69,6 +70,47 @@ def test_prepare_reasons_match_the_plans(scenes):
         assert prep.candidates == () and prep.message
     assert prepare(scenes["far_goal"]).free_space is None  # decided without a map
     assert prepare(scenes["far_goal"], reach_check=False).free_space is not None
+
+
+def _another(spec, current):
+    """A valid value of ``spec`` other than ``current``."""
+    if spec.kind is bool:
+        return not current
+    if spec.choices is not None:
+        return next(c for c in spec.choices if c != current)
+    low, high = spec.typical
+    return spec.kind(high) if spec.kind(high) != current else spec.kind(low)
+
+
+@pytest.mark.parametrize("field", sorted(set(SCHEMA) - PREPARE_PARAMETERS))
+def test_prepare_reads_only_its_parameters(field, scenes):
+    # The explorer prepares again only when one of PREPARE_PARAMETERS changes.
+    scene = scenes["cluttered"]
+    base = PlanParameters().resolve(scene.chain)
+    changed = replace(base, **{field: _another(SCHEMA[field], getattr(base, field))})
+    a, b = prepare(scene, base, rng=4), prepare(scene, changed, rng=4)
+    assert [c.index for c in a.candidates] == [c.index for c in b.candidates]
+    for x, y in zip(a.candidates, b.candidates):
+        assert np.array_equal(x.targets, y.targets)
+        assert np.array_equal(x.optimal_path, y.optimal_path)
+        assert (x.ruled_out is None) == (y.ruled_out is None)
+
+
+def test_each_prepare_parameter_changes_what_prepare_gives(scenes):
+    assert PREPARE_PARAMETERS <= set(SCHEMA)
+    scene = scenes["cluttered"]
+    base = prepare(scene, rng=4)
+    assert len(prepare(scene, PlanParameters(max_trajectories=1), rng=4).candidates) == 1
+    assert len(base.candidates) > 1
+    assert len(prepare(scene, PlanParameters(spacing=0.3), rng=4).candidates[0].targets) < len(
+        base.candidates[0].targets)
+    wide = prepare(scene, PlanParameters(margin=0.2), rng=4).candidates[0].optimal_path
+    assert not np.array_equal(wide, base.candidates[0].optimal_path)
+    assert base.ruled_out and not prepare(scene, PlanParameters(taut_check=False), rng=4).ruled_out
+    far = scenes["far_goal"]
+    gap = pfik.planning.reach_interval(far.goal, far.chain.base)[0] - far.chain.reach
+    assert prepare(far).reason == "beyond_reach"
+    assert prepare(far, PlanParameters(epsilon=1.01 * gap)).reason != "beyond_reach"
 
 
 def test_prepare_rejects_what_is_not_a_scene():

@@ -35,10 +35,16 @@ from pfik.planning.parameters import PlanError, PlanParameters, check_parameters
 from pfik.planning.result import FreeSpace, RuledOut, timer
 from pfik.scene import Goal, Scene
 
-__all__ = ["Candidate", "Preparation", "prepare", "reach_interval", "taut_ruling",
-           "within_reach"]
+__all__ = ["PREPARE_PARAMETERS", "Candidate", "Preparation", "prepare", "reach_interval",
+           "taut_ruling", "within_reach"]
 
 FloatArray = NDArray[np.float64]
+
+#: The fields of :class:`~pfik.planning.PlanParameters` that :func:`prepare`
+#: reads; the others (the filter's, the motion checks', ...) do not change
+#: its answer, so a front end need not prepare again when only they change.
+PREPARE_PARAMETERS = frozenset({"epsilon", "max_trajectories", "margin", "spacing",
+                                "taut_check"})
 
 
 def reach_interval(goal: Goal, base: ArrayLike) -> tuple[float, float]:
@@ -162,7 +168,8 @@ def prepare(
         The problem ``{B, S, G, R_0}``.
     parameters : PlanParameters, optional
         Used: ``epsilon`` (reach), ``max_trajectories``, ``margin``,
-        ``spacing`` and ``taut_check``. Default ``PlanParameters()``.
+        ``spacing`` and ``taut_check`` (:data:`PREPARE_PARAMETERS`). Default
+        ``PlanParameters()``.
     rng : int, numpy.random.Generator or None
         Randomness of the map's construction. ``prepare(scene, p, rng=s)``
         gives the map and candidates ``plan(scene, p, rng=s)`` follows.

@@ -116,12 +116,15 @@ class ExplorerModel:
     def set_parameter(self, name: str, value: Any) -> Outcome:
         """Set a planner parameter, or ``"rng"`` (the seed). Returns ``(accepted, message)``.
 
-        ``name`` is any field of :class:`pfik.planning.PlanParameters`. The
-        pre-processing is recomputed with the new value; a change of
-        ``spacing`` also drops the last run, whose targets were cut at the old
-        spacing. The others apply at the next :meth:`run`.
+        ``name`` is any field of :class:`pfik.planning.PlanParameters`. A
+        field the pre-processing reads
+        (:data:`~pfik.planning.prepare.PREPARE_PARAMETERS`) recomputes it with
+        the new value; a change of ``spacing`` also drops the last run, whose
+        targets were cut at the old spacing. The others apply at the next
+        :meth:`run`.
         """
         from pfik.planning import SCHEMA, PlanError
+        from pfik.planning.prepare import PREPARE_PARAMETERS
 
         if name == "rng":
             return self.set_seed(value)
@@ -140,7 +143,8 @@ class ExplorerModel:
         self.parameters = new
         if name == "spacing":
             self.forget_result()
-        self.recompute()
+        if name in PREPARE_PARAMETERS:
+            self.recompute()
         if name == "spacing":
             return True, f"spacing = {shown}: intermediate targets recomputed."
         return True, f"{name} = {shown}; press Run to plan with it."
