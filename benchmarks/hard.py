@@ -7,7 +7,9 @@ links ``n``. For every instance and seed:
 
 * pfik: ``pfik.plan(scene, rng=seed, withdraw=True, fallback="ompl")`` --
   the arm first withdrawn from its passage along its own body
-  (:mod:`pfik.planning.withdraw`), then the paper's method from there, then
+  (:mod:`pfik.planning.withdraw`), then the paper's method from there (with
+  two or more followable candidates, those whose rehearsal is free first:
+  :mod:`pfik.planning.rehearsal`), then
   OMPL's RRTConnect in joint space from the filter's poses with pfik's
   checker and swept-motion test when the filter gives up; CPU time of the
   process (a fallback that runs out of time counts as a failure at the time spent),

@@ -134,7 +134,8 @@ def _parses(text: str, kind: type) -> bool:
 #: others in none).
 LATER_COLUMNS: dict[str, Any] = {
     "method": SCHEMA["method"].default,
-    **{f"time_{stage}": math.nan for stage in ("taut", "checker", "repair", "follow", "search")},
+    **{f"time_{stage}": math.nan
+       for stage in ("taut", "checker", "rehearsal", "repair", "follow", "search")},
 }
 
 

@@ -50,7 +50,7 @@ PLAN_FORMAT = "pfik-plan"
 PLAN_VERSION = 1
 
 #: Timing stages added after version 1 files were first written.
-_NEWER_STAGES = frozenset({"taut", "checker", "repair", "follow", "search"})
+_NEWER_STAGES = frozenset({"taut", "checker", "rehearsal", "repair", "follow", "search"})
 
 
 def _num(x: float) -> float | str:

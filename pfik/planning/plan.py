@@ -58,6 +58,11 @@ What pfik adds to the paper
   in order of length, with fresh randomness, up to ``attempts`` rounds; an arm
   that falls behind its targets by more than ``lag * spacing`` for
   ``patience`` stages in a row is given up early.
+* **The paths the arm can follow first** (``method="pfik"``). Each followable
+  candidate is rehearsed once, deterministically and without collision tests
+  on the way (:mod:`pfik.planning.rehearsal`), and the candidates whose
+  rehearsal is free are followed first, each group shortest first. The
+  paper's method keeps the paper's order.
 * **Withdrawing from a passage** (``withdraw=True``, off by default). An arm
   that starts in a narrow passage closed on its sides can only leave through
   the mouth, the end-effector retracing the passage; the filter, which only
@@ -89,6 +94,7 @@ from pfik._random import RNGLike, seed_of
 from pfik.planning.follow import follow, make_filters
 from pfik.planning.parameters import PlanError, PlanParameters, check_parameters
 from pfik.planning.prepare import Preparation, prepare
+from pfik.planning.rehearsal import rehearsed_order
 from pfik.planning.result import (
     STAGES,
     PlanResult,
@@ -208,6 +214,10 @@ def plan(
         # When the arm is too short for every candidate, follow each once anyway:
         # the result then shows where it stops.
         followable = prep.followable or prep.candidates
+        if params.method == "pfik" and len(prep.followable) > 1:
+            with timer(timings, "rehearsal"):  # the paths the arm can follow first
+                followable = rehearsed_order(followable, filters[-1].filter.spec,
+                                             scene.initial, checker)
         rounds = params.attempts if prep.followable else 1
         marked: set[int] = set()
         for attempt in range(rounds):

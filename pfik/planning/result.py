@@ -51,11 +51,12 @@ FloatArray = NDArray[np.float64]
 #: The timed stages of a plan, in order (seconds in :attr:`PlanResult.timings`):
 #: the map ``Trap(S)``, the roadmap and its paths ``Traj(T)``, the optimal paths,
 #: their partition, the taut-arm test, building the collision checkers and
-#: filters, the filter stages, the swept-motion checks, the repairs of blocked
+#: filters, the rehearsals that order the candidates (:mod:`pfik.planning.rehearsal`),
+#: the filter stages, the swept-motion checks, the repairs of blocked
 #: motions (their checks and re-solves), the rest of following (bookkeeping),
 #: the joint-space fallback search (``fallback="ompl"``), and the total, which the others add up to.
-STAGES = ("map", "graph", "optimisation", "partition", "taut", "checker", "ik", "motion",
-          "repair", "follow", "search", "total")
+STAGES = ("map", "graph", "optimisation", "partition", "taut", "checker", "rehearsal", "ik",
+          "motion", "repair", "follow", "search", "total")
 
 
 @contextmanager

@@ -1,0 +1,75 @@
+"""The rehearsal that orders the candidate paths: the paths the arm can follow first (issue 18)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pfik
+from pfik import passages
+from pfik.collision import CollisionChecker
+from pfik.ik import ParticleFilterIK
+from pfik.planning import prepare
+from pfik.planning.rehearsal import rehearse, rehearsed_order
+
+
+@pytest.fixture(scope="module")
+def hairpin():
+    scene = passages.hairpin(6)
+    prep = prepare(scene, rng=0)
+    return scene, prep, CollisionChecker.from_scene(scene), ParticleFilterIK(scene.chain).spec
+
+
+def test_the_hairpin_has_two_followable_paths_of_which_the_shortest_jams(hairpin):
+    scene, prep, checker, spec = hairpin
+    under, over = prep.followable
+    assert (under.index, over.index) == (0, 1)
+    # The shortest path passes under the bar: the rehearsal's arm, curled over it, meets it.
+    stop = rehearse(spec, scene.initial, under.targets, checker)
+    assert 0 < stop < len(under.targets)
+    assert rehearse(spec, scene.initial, over.targets, checker) == len(over.targets)
+
+
+def test_the_rehearsal_draws_nothing_and_repeats_itself(hairpin):
+    scene, prep, checker, spec = hairpin
+    state = np.random.get_state()[1].copy()  # noqa: NPY002 - checking it is left alone
+    runs = {rehearse(spec, scene.initial, prep.followable[0].targets, checker) for _ in range(3)}
+    assert len(runs) == 1
+    assert np.array_equal(np.random.get_state()[1], state)  # noqa: NPY002
+
+
+def test_the_order_puts_free_rehearsals_first_and_keeps_each_group_in_order(hairpin):
+    scene, prep, checker, spec = hairpin
+    for given in (prep.followable, prep.followable[::-1]):
+        order = rehearsed_order(given, spec, scene.initial, checker)
+        assert [c.index for c in order] == [1, 0]  # the free one first, whatever came first
+    assert rehearsed_order(prep.followable[:1], spec, scene.initial, checker) == prep.followable[:1]
+    assert rehearsed_order((), spec, scene.initial, checker) == ()
+
+
+def test_the_pose_of_a_free_rehearsal_is_free_and_reaches_every_target():
+    scene = pfik.load_scene("gap")
+    targets = prepare(scene, rng=0).followable[0].targets
+    spec = ParticleFilterIK(scene.chain).spec
+    checker = CollisionChecker.from_scene(scene)
+    assert rehearse(spec, scene.initial, targets, checker) == len(targets)
+    # A checker that finds every pose in collision stops the rehearsal at once.
+    class Everywhere:
+        def in_collision(self, q):
+            return np.ones(len(q), dtype=bool)
+    assert rehearse(spec, scene.initial, targets, Everywhere()) == 0
+
+
+def test_plan_follows_the_rehearsed_order_with_pfik_and_the_paper_order_with_the_paper(hairpin):
+    scene = hairpin[0]
+    mine = pfik.plan(scene, rng=3, attempts=1)
+    assert mine.trajectories[0].index == 1 and mine.reached
+    assert mine.timings["rehearsal"] > 0
+    paper = pfik.plan(scene, rng=3, attempts=1, method="paper", iterations=20)
+    assert paper.trajectories[0].index == 0
+    assert paper.timings["rehearsal"] == 0.0
+
+
+def test_one_followable_path_is_not_rehearsed():
+    result = pfik.plan(pfik.load_scene("gap"), rng=0)
+    assert result.timings["rehearsal"] == 0.0
