@@ -235,6 +235,13 @@ def test_a_stage_ends_with_the_run_it_took_when_that_run_succeeded(scenes):
 
 
 # -- timings -------------------------------------------------------------------------
+def test_the_later_stages_are_stages_and_old_files_read_them_as_untimed():
+    from pfik.experiments.store import LATER_COLUMNS
+
+    assert set(pfik.planning.LATER_STAGES) < set(STAGES)
+    assert all(np.isnan(LATER_COLUMNS[f"time_{s}"]) for s in pfik.planning.LATER_STAGES)
+
+
 @pytest.mark.parametrize("name", (*REACHED, "blocked_arm"))
 def test_stage_timings_add_up_to_the_total(name, scenes):
     result = pfik.plan(scenes[name], rng=0)

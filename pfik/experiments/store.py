@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 from pfik.experiments.grid import OPTIONAL, PARAMETERS, SweepError
 from pfik.experiments.run import METRICS
 from pfik.planning import SCHEMA
+from pfik.planning.result import LATER_STAGES
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -134,8 +135,7 @@ def _parses(text: str, kind: type) -> bool:
 #: others in none).
 LATER_COLUMNS: dict[str, Any] = {
     "method": SCHEMA["method"].default,
-    **{f"time_{stage}": math.nan
-       for stage in ("taut", "checker", "rehearsal", "repair", "follow", "search")},
+    **{f"time_{stage}": math.nan for stage in LATER_STAGES},
 }
 
 

@@ -41,11 +41,21 @@ from pfik.planning.parameters import (
 )
 from pfik.planning.plan import plan
 from pfik.planning.prepare import Candidate, Preparation, prepare, reach_interval, taut_ruling, within_reach
-from pfik.planning.result import STAGES, FreeSpace, PlanResult, RuledOut, StageRecord, Stuck, Trajectory
+from pfik.planning.result import (
+    LATER_STAGES,
+    STAGES,
+    FreeSpace,
+    PlanResult,
+    RuledOut,
+    StageRecord,
+    Stuck,
+    Trajectory,
+)
 from pfik.planning.withdraw import Withdrawal, withdrawal
 
 __all__ = [
     "CLEARANCE_LEVELS",
+    "LATER_STAGES",
     "METHODS",
     "PLAN_FORMAT",
     "PLAN_VERSION",

@@ -41,16 +41,13 @@ import numpy as np
 from pfik._validate import is_integer, reject_non_numbers
 from pfik.io import read_document, scene_from_dict, scene_to_dict
 from pfik.planning.parameters import PlanError, PlanParameters
-from pfik.planning.result import STAGES, PlanResult, RuledOut, Stuck, Trajectory
+from pfik.planning.result import LATER_STAGES, STAGES, PlanResult, RuledOut, Stuck, Trajectory
 from pfik.scene import PLAN_REASONS, SceneError
 
 __all__ = ["PLAN_FORMAT", "PLAN_VERSION", "load_plan", "plan_from_dict", "plan_to_dict", "save_plan"]
 
 PLAN_FORMAT = "pfik-plan"
 PLAN_VERSION = 1
-
-#: Timing stages added after version 1 files were first written.
-_NEWER_STAGES = frozenset({"taut", "checker", "rehearsal", "repair", "follow", "search"})
 
 
 def _num(x: float) -> float | str:
@@ -240,7 +237,7 @@ def plan_from_dict(data: Any) -> PlanResult:
     if not isinstance(timings_data, dict):
         raise PlanError("timings", f"expected an object, got {timings_data!r}")
     tr = _Reader(timings_data, "timings")
-    timings = {k: tr.number(k) if k in timings_data or k not in _NEWER_STAGES else 0.0
+    timings = {k: tr.number(k) if k in timings_data or k not in LATER_STAGES else 0.0
                for k in STAGES}
     raw = r.get("trajectories")
     if not isinstance(raw, list):

@@ -33,6 +33,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from pfik.freespace import Roadmap, TrapezoidalMap
 
 __all__ = [
+    "LATER_STAGES",
     "STAGES",
     "FreeSpace",
     "PlanResult",
@@ -57,6 +58,11 @@ FloatArray = NDArray[np.float64]
 #: the joint-space fallback search (``fallback="ompl"``), and the total, which the others add up to.
 STAGES = ("map", "graph", "optimisation", "partition", "taut", "checker", "rehearsal", "ik",
           "motion", "repair", "follow", "search", "total")
+
+#: The stages of :data:`STAGES` timed apart only after the first plans were
+#: saved and swept: files written before them lack their entries (readers
+#: take 0 seconds, or NaN where "not timed" must stay visible).
+LATER_STAGES = ("taut", "checker", "rehearsal", "repair", "follow", "search")
 
 
 @contextmanager
