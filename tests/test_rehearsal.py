@@ -9,8 +9,10 @@ import pfik
 from pfik import passages
 from pfik.collision import CollisionChecker
 from pfik.ik import ParticleFilterIK
+from pfik.ik.proposals import view_of
+from pfik.ik.proposals.dls import dls_steps
 from pfik.planning import prepare
-from pfik.planning.rehearsal import rehearse, rehearsed_order
+from pfik.planning.rehearsal import DAMPING, _least_squares_step, rehearse, rehearsed_order
 
 
 @pytest.fixture(scope="module")
@@ -73,3 +75,15 @@ def test_plan_follows_the_rehearsed_order_with_pfik_and_the_paper_order_with_the
 def test_one_followable_path_is_not_rehearsed():
     result = pfik.plan(pfik.load_scene("gap"), rng=0)
     assert result.timings["rehearsal"] == 0.0
+
+
+def test_the_rehearsal_step_is_the_filters_damped_least_squares_step():
+    # The rehearsal solves dls_steps' 2 x 2 system in scalars, for speed: the same step.
+    arm = pfik.Chain([1.0, 0.8, 0.6, 0.4])
+    spec = ParticleFilterIK(arm).spec
+    rng = np.random.default_rng(7)
+    for theta, aim in zip(arm.sample(50, rng=rng), rng.uniform(-1.5, 1.5, (50, 2)), strict=True):
+        q = theta[None]
+        view = view_of(q, arm.kinematics(q), spec.base, complex(*aim), spec.reach)
+        theirs, _ = dls_steps(view, np.arange(1), np.zeros(1), (DAMPING, DAMPING), False)
+        assert np.allclose(_least_squares_step(q, aim, spec), theirs, rtol=1e-9, atol=1e-12)

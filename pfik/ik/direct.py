@@ -337,8 +337,7 @@ def fold_start(
 
     Only starts farther than ``tolerance`` from their target, and farther
     than ``far * reach`` or with their links on one line, are folded (the
-    others get ``found = False``). Draws
-    nothing. See the module docstring.
+    others get ``found = False``). Draws nothing. See the module docstring.
     """
     g, m = start.shape
     if m < 2:

@@ -95,7 +95,12 @@ def _least_squares_step(theta: FloatArray, aim: FloatArray, spec: FilterSpec) ->
     """One damped least-squares step ``(1, n)`` of pose ``theta`` ``(1, n)`` towards ``aim``.
 
     ``J^T (J J^T + lambda^2 I)^-1 e`` with ``lambda^2 = DAMPING |e|^2`` (the
-    Jacobian's columns are ``i (x_n - x_j)``, :meth:`pfik.chain.Kinematics.offsets`).
+    Jacobian's columns are ``i (x_n - x_j)``, :meth:`pfik.chain.Kinematics.offsets`):
+    the step of :func:`pfik.ik.proposals.dls.dls_steps` (no swing) for one pose,
+    with the 2 x 2 system solved in Python scalars. Through ``view_of`` and
+    ``dls_steps`` a rehearsal took 5.5 ms instead of 2.9 ms (the 120 of
+    ``benchmarks/hard.py``'s and ``plan.py``'s scenes that have one), with the
+    same orderings; ``tests/test_rehearsal.py`` checks the two steps agree.
     """
     kin = forward_kinematics(theta, spec.chain.lengths, spec.base)
     r = kin.offsets()[0]
