@@ -191,3 +191,23 @@ def test_chain_and_checker_place_links_with_the_same_kernel():
     mid = np.stack((poses.x, poses.y), axis=-1) * model.frame.scale + model.frame.origin
     joints = arm.joint_positions(theta)
     np.testing.assert_allclose(mid, (joints[:, :-1] + joints[:, 1:]) / 2, atol=1e-12)
+
+
+@given(
+    n=st.integers(2, 8),
+    base=st.floats(-np.pi, np.pi),
+    # Each relative joint angle is 0, pi (folded back) or a general angle.
+    kinds=st.lists(st.sampled_from([0.0, np.pi, None]), min_size=7, max_size=7),
+    other=st.floats(0.05, np.pi - 0.05),
+)
+def test_collinear_and_its_scalar_twin_agree_and_find_straight_and_folded_poses(
+        n, base, kinds, other):
+    from pfik.chain import collinear, collinear_one
+    from pfik.chain import forward_kinematics as fk
+
+    theta = np.array([base] + [other if k is None else k for k in kinds[: n - 1]])
+    lengths = np.linspace(1.0, 0.5, n)
+    joints = fk(theta[None], lengths).joints
+    expected = all(k is not None for k in kinds[: n - 1])
+    assert bool(collinear(joints)[0]) is expected
+    assert collinear_one(joints[0].tolist()) is expected
