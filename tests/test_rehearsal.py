@@ -12,7 +12,13 @@ from pfik.ik import ParticleFilterIK
 from pfik.ik.proposals import view_of
 from pfik.ik.proposals.dls import dls_steps
 from pfik.planning import prepare
-from pfik.planning.rehearsal import DAMPING, _least_squares_step, rehearse, rehearsed_order
+from pfik.planning.rehearsal import (
+    DAMPING,
+    RehearsedOrder,
+    _least_squares_step,
+    rehearse,
+    rehearsed_order,
+)
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +53,40 @@ def test_the_order_puts_free_rehearsals_first_and_keeps_each_group_in_order(hair
         assert [c.index for c in order] == [1, 0]  # the free one first, whatever came first
     assert rehearsed_order(prep.followable[:1], spec, scene.initial, checker) == prep.followable[:1]
     assert rehearsed_order((), spec, scene.initial, checker) == ()
+
+
+class _Counting:
+    """A checker that counts its calls (one per rehearsal)."""
+
+    def __init__(self, checker):
+        self.checker, self.calls = checker, 0
+
+    def in_collision(self, q):
+        self.calls += 1
+        return self.checker.in_collision(q)
+
+
+def test_the_lazy_order_rehearses_only_as_far_as_it_is_read(hairpin):
+    scene, prep, checker, spec = hairpin
+    under, over = prep.followable
+    # Free first: its place is known after one rehearsal, and nothing else is rehearsed.
+    counting, timings = _Counting(checker), {}
+    order = RehearsedOrder((over, under), spec, scene.initial, counting, timings)
+    assert next(iter(order)) is over
+    assert counting.calls == 1 and timings["rehearsal"] > 0
+    # Read on, it is rehearsed_order's order; read again, nothing is rehearsed again.
+    assert list(order) == [over, under] and counting.calls == 2
+    assert list(order) == [over, under] and counting.calls == 2
+    # Colliding first: the free one comes first all the same, the colliding one after it.
+    counting = _Counting(checker)
+    order = RehearsedOrder((under, over), spec, scene.initial, counting)
+    assert next(iter(order)) is over and counting.calls == 2
+    assert tuple(order) == rehearsed_order((under, over), spec, scene.initial, checker)
+    # One candidate (or none) is never rehearsed.
+    counting = _Counting(checker)
+    assert list(RehearsedOrder((under,), spec, scene.initial, counting)) == [under]
+    assert list(RehearsedOrder((), spec, scene.initial, counting)) == []
+    assert counting.calls == 0
 
 
 def test_the_pose_of_a_free_rehearsal_is_free_and_reaches_every_target():

@@ -61,8 +61,10 @@ What pfik adds to the paper
 * **The paths the arm can follow first** (``method="pfik"``). Each followable
   candidate is rehearsed once, deterministically and without collision tests
   on the way (:mod:`pfik.planning.rehearsal`), and the candidates whose
-  rehearsal is free are followed first, each group shortest first. The
-  paper's method keeps the paper's order.
+  rehearsal is free are followed first, each group shortest first. A
+  candidate is rehearsed only when the loop needs its place in that order:
+  when the shortest path's rehearsal is free and the arm reaches ``G`` along
+  it, no other is rehearsed. The paper's method keeps the paper's order.
 * **Withdrawing from a passage** (``withdraw=True``, off by default). An arm
   that starts in a narrow passage closed on its sides can only leave through
   the mouth, the end-effector retracing the passage; the filter, which only
@@ -94,7 +96,7 @@ from pfik._random import RNGLike, seed_of
 from pfik.planning.follow import follow, make_filters
 from pfik.planning.parameters import PlanError, PlanParameters, check_parameters
 from pfik.planning.prepare import Preparation, prepare
-from pfik.planning.rehearsal import rehearsed_order
+from pfik.planning.rehearsal import RehearsedOrder
 from pfik.planning.result import (
     STAGES,
     PlanResult,
@@ -215,9 +217,9 @@ def plan(
         # the result then shows where it stops.
         followable = prep.followable or prep.candidates
         if params.method == "pfik" and len(prep.followable) > 1:
-            with timer(timings, "rehearsal"):  # the paths the arm can follow first
-                followable = rehearsed_order(followable, filters[-1].filter.spec,
-                                             scene.initial, checker)
+            # The paths the arm can follow first, each rehearsed when the loop gets to it.
+            followable = RehearsedOrder(followable, filters[-1].filter.spec, scene.initial,
+                                        checker, timings)
         rounds = params.attempts if prep.followable else 1
         marked: set[int] = set()
         for attempt in range(rounds):

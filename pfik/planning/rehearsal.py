@@ -15,7 +15,9 @@ collision test on the way: the closed-form fold of stage 0
 straight, then damped least-squares steps from the last pose, the moves that
 do most of the guided filter's work. Its poses are then checked
 in one batch. :func:`rehearsed_order` puts the candidates whose rehearsal is
-free first, each group in order of length. A rehearsal is only a forecast:
+free first, each group in order of length; :class:`RehearsedOrder`, which
+the planner uses, rehearses a candidate only when that order is read as far
+as it. A rehearsal is only a forecast:
 every candidate is still followed by the filter, with every pose and motion
 checked, so the order changes the time a plan takes, never what it may return.
 The planner rehearses with ``method="pfik"``; the paper's method keeps the
@@ -26,7 +28,8 @@ Units: scene units, radians.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -38,7 +41,7 @@ from pfik.ik.direct import fold_start
 from pfik.ik.feasibility import Feasibility
 from pfik.planning.prepare import Candidate
 
-__all__ = ["DAMPING", "STEPS", "rehearse", "rehearsed_order"]
+__all__ = ["DAMPING", "STEPS", "RehearsedOrder", "rehearse", "rehearsed_order"]
 
 FloatArray = NDArray[np.float64]
 
@@ -119,10 +122,54 @@ def rehearsed_order(candidates: Sequence[Candidate], spec: FilterSpec, initial: 
     """``candidates`` with those whose rehearsal (:func:`rehearse`) is free first.
 
     Both groups keep their order (shortest first). With fewer than two
-    candidates nothing is rehearsed.
+    candidates nothing is rehearsed. :class:`RehearsedOrder` gives the same
+    order, rehearsing only as far as it is read.
     """
-    if len(candidates) < 2:
-        return tuple(candidates)
-    free = [rehearse(spec, initial, c.targets, checker) == len(c.targets) for c in candidates]
-    return (tuple(c for c, f in zip(candidates, free) if f)
-            + tuple(c for c, f in zip(candidates, free) if not f))
+    return tuple(RehearsedOrder(candidates, spec, initial, checker))
+
+
+class RehearsedOrder:
+    """The order of :func:`rehearsed_order`, each candidate rehearsed only when it is needed.
+
+    Iterating gives the candidates in that order; the ``k``-th is known once the
+    candidates before the ``k``-th free one are rehearsed (or all of them, for
+    the candidates whose rehearsal collides, which come last). The planner
+    stops at the first path it marks, so when the shortest path's rehearsal
+    is free -- on most scenes -- the others are never rehearsed. Iterating
+    again replays what is known. ``timings``: seconds spent rehearsing are
+    added to its ``"rehearsal"`` entry.
+    """
+
+    def __init__(self, candidates: Sequence[Candidate], spec: FilterSpec, initial: ArrayLike,
+                 checker: Any, timings: dict[str, float] | None = None) -> None:
+        self._todo = list(candidates)
+        self._order: list[Candidate] = []  # known positions of the final order
+        self._blocked: list[Candidate] = []  # rehearsed and colliding, in order
+        self._args = (spec, initial, checker)
+        self._timings = timings
+        if len(self._todo) < 2:  # one candidate (or none): its place is known
+            self._order, self._todo = self._todo, []
+
+    def __iter__(self) -> Iterator[Candidate]:
+        k = 0
+        while k < len(self._order) or self._advance():
+            if k < len(self._order):
+                yield self._order[k]
+                k += 1
+
+    def _advance(self) -> bool:
+        """Rehearse the next candidate (or close the order); False when the order is complete."""
+        if self._todo:
+            c = self._todo.pop(0)
+            t0 = time.perf_counter()
+            free = rehearse(*self._args[:2], c.targets, self._args[2]) == len(c.targets)
+            if self._timings is not None:
+                self._timings["rehearsal"] = (self._timings.get("rehearsal", 0.0)
+                                              + time.perf_counter() - t0)
+            (self._order if free else self._blocked).append(c)
+            return True
+        if self._blocked:  # every candidate rehearsed: the colliding ones, last
+            self._order += self._blocked
+            self._blocked = []
+            return True
+        return False
