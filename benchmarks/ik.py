@@ -25,7 +25,9 @@ every solver alike: the machine is shared, and wall-clock time there measures
 the other jobs as much as the solver. For the same reason the solvers take
 turns target by target, and each runs twice on each target with the same
 randomness (the same seed for pfik, the same restarts for the peers); the
-faster run counts.
+faster run counts. The two runs are a whole pass over the targets apart: a
+slow spell of the shared machine lasts longer than one solve, and two runs
+back to back fell in the same spell.
 
 Targets of issue 4, free space, tolerance 1e-5: success >= 99.9 %, median
 <= 0.25 ms (3 links) and <= 1 ms (10 links); cluttered: higher success than
@@ -71,7 +73,7 @@ CHAINS = {"3 links": [1.0, 0.8, 0.6], "10 links": [0.3] * 10}
 BUDGETS_MS = (2.0, 10.0, 50.0)
 CLOCK = time.thread_time  # the cluttered budgets: this thread's CPU time (module docstring)
 SLOT_BUDGET_MS = 5.0  # narrow slots: CPU budget per target
-REPEATS = 2  # cluttered: runs per solver and target, with the same randomness; the fastest counts
+REPEATS = 2  # cluttered, slots: passes per solver and target, same randomness; the fastest counts
 TARGETS = {  # issue 4, free space, tolerance 1e-5
     "3 links": ">= 99.9 %, median <= 0.25 ms",
     "10 links": ">= 99.9 %, median <= 1 ms",
@@ -289,14 +291,18 @@ def cluttered(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> Non
         errors: dict[str, list[float]] = {k: [] for k in runs}
         work: dict[str, list[int]] = {k: [] for k in runs}
         counted.calls = counted.configurations = 0
-        for i, t in enumerate(targets):
-            # Every solver on this target before the next, so that a burst of
-            # other jobs hits them alike; each runs REPEATS times with the same
-            # randomness, and the fastest run counts.
-            for key, run in runs.items():
-                if key.startswith("ikpy") and i >= n_slow:
-                    continue  # ikpy is slow: a subset
-                out = [run(i, t) for _ in range(REPEATS)]
+        outs: dict[str, list[list[tuple[float, float, int]]]] = {
+            k: [[] for _ in targets] for k in runs}
+        for _ in range(REPEATS):  # passes over all the targets (module docstring)
+            for i, t in enumerate(targets):
+                # Every solver on this target before the next, so that a burst
+                # of other jobs hits them alike.
+                for key, run in runs.items():
+                    if key.startswith("ikpy") and i >= n_slow:
+                        continue  # ikpy is slow: a subset
+                    outs[key][i].append(run(i, t))
+        for key in runs:
+            for out in filter(None, outs[key]):  # the fastest pass counts
                 found[key].append(min(o[0] for o in out))
                 errors[key].append(out[0][1])
                 work[key].append(out[0][2])
@@ -457,6 +463,7 @@ def slots(table: Table, seeds: int) -> None:
         colliding: dict[str, int] = {}
         iterations: dict[str, list[int]] = {}
         fractions = [c.free_fraction for c in cases]
+        case_runs: list[dict[str, Callable[[int], tuple[float, bool, int]]]] = []
         for c in cases:
             referee = Referee(chain, c.obstacles, bounds)
             checker = CollisionChecker(chain, c.obstacles, bounds)
@@ -465,7 +472,9 @@ def slots(table: Table, seeds: int) -> None:
                 pf = ParticleFilterIK.from_preset(method, chain, checker=checker, bounds=bounds,
                                                   obstacles=c.obstacles)
 
-                def run(i: int, pf: ParticleFilterIK = pf) -> tuple[float, bool, int]:
+                # (The case and its referee bound now: the runs come after this loop.)
+                def run(i: int, pf: ParticleFilterIK = pf, c: narrow_slots.SlotCase = c,
+                        referee: Referee = referee) -> tuple[float, bool, int]:
                     t0 = CLOCK()
                     res = pf.solve(c.target, initial=zero, tolerance=1e-3, max_iterations=500,
                                    rng=i)
@@ -477,17 +486,26 @@ def slots(table: Table, seeds: int) -> None:
             if rtb is not None:
                 restart = _with_restarts(rtb, chain, zero, 1e-3, budget, referee)
 
-                def restarts(i: int, restart: Callable = restart) -> tuple[float, bool, int]:
+                def restarts(i: int, restart: Callable = restart,
+                             c: narrow_slots.SlotCase = c) -> tuple[float, bool, int]:
                     first, _, starts = restart(i, c.target)
                     return first, False, starts
 
                 runs["rtb ik_LM (C++) + restarts"] = restarts
-            for i in range(seeds):
-                for key, run in runs.items():
-                    out = [run(i) for _ in range(REPEATS)]
-                    found.setdefault(key, []).append(min(o[0] for o in out))
-                    colliding[key] = colliding.get(key, 0) + int(any(o[1] for o in out))
-                    iterations.setdefault(key, []).append(out[0][2])
+            case_runs.append(runs)
+        # Each solver's runs of target (case j, seed i) at j * seeds + i.
+        outs: dict[str, list[list[tuple[float, bool, int]]]] = {
+            k: [[] for _ in range(len(cases) * seeds)] for k in case_runs[0]}
+        for _ in range(REPEATS):  # passes over every case and seed (module docstring)
+            for j, runs in enumerate(case_runs):
+                for i in range(seeds):
+                    for key, run in runs.items():
+                        outs[key][j * seeds + i].append(run(i))
+        for key, runs_of in outs.items():
+            for out in runs_of:  # the fastest pass counts
+                found.setdefault(key, []).append(min(o[0] for o in out))
+                colliding[key] = colliding.get(key, 0) + int(any(o[1] for o in out))
+                iterations.setdefault(key, []).append(out[0][2])
         name = "spread over 0.5-10 %" if spread else "cases()"
         for key, first in found.items():
             t = np.array(first)
@@ -586,7 +604,8 @@ def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
         "iterations at most: it shows what the random walk alone does from the zero pose",
         "narrow slots: 16 slot cases of _narrow_slots.py (oracle free fraction in the "
         "free_fraction_range column), 20 seeds each, straight start, tolerance 1e-3, "
-        "5 ms of the thread's CPU per target; pfik's solves may run 500 iterations, the time to "
+        f"5 ms of the thread's CPU per target (the fastest of {REPEATS} passes over all the "
+        "cases and seeds); pfik's solves may run 500 iterations, the time to "
         "a free answer counts; colliding = answers the shapely referee finds in collision; "
         "rtb ik_LM restarts from uniformly random poses and is re-checked by the same referee; "
         "the cases of cases() lie in 1.1-9.9 % (15 of 16 above 4 %), so a second set, "
@@ -608,8 +627,9 @@ def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
         f"cluttered budgets: {', '.join(f'{b:g}' for b in BUDGETS_MS)} ms of the thread's CPU "
         "time per target, for every solver; the peers restart from uniformly random poses until "
         "a free answer or the largest budget (mean_starts: solves per target, first included); "
-        f"the solvers take turns target by target, each {REPEATS} times with the same "
-        "randomness, the fastest run counting (other jobs share the machine)",
+        f"the solvers take turns target by target, in {REPEATS} passes over all the targets "
+        "with the same randomness, the fastest run of each counting (other jobs share the "
+        "machine, and a slow spell outlasts a solve: runs back to back fall in the same one)",
     ]
     free_table.write()
 
