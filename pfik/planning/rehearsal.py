@@ -28,7 +28,6 @@ Units: scene units, radians.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator, Sequence
 from typing import Any
 
@@ -40,6 +39,7 @@ from pfik.ik.cloud import FilterSpec, project
 from pfik.ik.direct import fold_start
 from pfik.ik.feasibility import Feasibility
 from pfik.planning.prepare import Candidate
+from pfik.planning.result import timer
 
 __all__ = ["DAMPING", "STEPS", "RehearsedOrder", "rehearse", "rehearsed_order"]
 
@@ -136,17 +136,36 @@ class RehearsedOrder:
     the candidates whose rehearsal collides, which come last). The planner
     stops at the first path it marks, so when the shortest path's rehearsal
     is free -- on most scenes -- the others are never rehearsed. Iterating
-    again replays what is known. ``timings``: seconds spent rehearsing are
-    added to its ``"rehearsal"`` entry.
+    again replays what is known.
+
+    Parameters
+    ----------
+    candidates : sequence of Candidate
+        Shortest first, as :func:`pfik.planning.prepare` gives them.
+    spec, initial, checker
+        As for :func:`rehearse`.
+    timings : dict, optional
+        Seconds spent rehearsing are added to its ``"rehearsal"`` entry.
+
+    Examples
+    --------
+    >>> import pfik
+    >>> from pfik.collision import CollisionChecker
+    >>> from pfik.ik import ParticleFilterIK
+    >>> scene = pfik.passages.hairpin(6)
+    >>> followable = pfik.planning.prepare(scene, rng=0).followable
+    >>> order = RehearsedOrder(followable, ParticleFilterIK(scene.chain).spec, scene.initial,
+    ...                        CollisionChecker.from_scene(scene))
+    >>> [c.index for c in order]  # under the bar (0) jams, over it (1) is free
+    [1, 0]
     """
 
     def __init__(self, candidates: Sequence[Candidate], spec: FilterSpec, initial: ArrayLike,
                  checker: Any, timings: dict[str, float] | None = None) -> None:
+        self.spec, self.initial, self.checker, self.timings = spec, initial, checker, timings
         self._todo = list(candidates)
-        self._order: list[Candidate] = []  # known positions of the final order
+        self._order: list[Candidate] = []  # the known places of the order
         self._blocked: list[Candidate] = []  # rehearsed and colliding, in order
-        self._args = (spec, initial, checker)
-        self._timings = timings
         if len(self._todo) < 2:  # one candidate (or none): its place is known
             self._order, self._todo = self._todo, []
 
@@ -161,11 +180,8 @@ class RehearsedOrder:
         """Rehearse the next candidate (or close the order); False when the order is complete."""
         if self._todo:
             c = self._todo.pop(0)
-            t0 = time.perf_counter()
-            free = rehearse(*self._args[:2], c.targets, self._args[2]) == len(c.targets)
-            if self._timings is not None:
-                self._timings["rehearsal"] = (self._timings.get("rehearsal", 0.0)
-                                              + time.perf_counter() - t0)
+            with timer(self.timings, "rehearsal"):
+                free = rehearse(self.spec, self.initial, c.targets, self.checker) == len(c.targets)
             (self._order if free else self._blocked).append(c)
             return True
         if self._blocked:  # every candidate rehearsed: the colliding ones, last
