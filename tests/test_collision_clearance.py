@@ -157,3 +157,25 @@ def test_batch_kernels_match_the_plain_formulas(name, thickness):
         else:  # the projection test only drops pairs
             assert overlap[k][got[1], got[2]].all()
     assert tested > 0
+
+
+def test_a_checker_shares_the_obstacle_geometry_only_where_it_may():
+    scene = load_scene("cluttered")
+    exact = CollisionChecker.from_scene(scene)
+    other = Chain([0.9, 0.7, 0.5], thickness=0.05)
+    shared = CollisionChecker(other, scene.obstacles, scene.bounds, share=exact)
+    alone = CollisionChecker(other, scene.obstacles, scene.bounds)
+    # Same obstacles and bounds, so the same working frame: the pieces and prisms are reused ...
+    assert shared.link_model.geometry is exact.link_model.geometry
+    assert alone.link_model.geometry is not exact.link_model.geometry
+    q = other.sample(400, rng=2)
+    assert np.array_equal(shared.in_collision(q), alone.in_collision(q))
+    assert shared.in_collision(q).any() and not shared.in_collision(q).all()
+    # ... but not for other obstacles, other bounds, or (no B) a frame set by another reach.
+    fewer = CollisionChecker(other, scene.obstacles[1:], scene.bounds, share=exact)
+    wider = CollisionChecker(other, scene.obstacles, np.asarray(scene.bounds) * 2, share=exact)
+    free = CollisionChecker(scene.chain, scene.obstacles)
+    longer = CollisionChecker(Chain([3.0, 3.0]), scene.obstacles, share=free)
+    for c in (fewer, wider, longer):
+        assert c.link_model.geometry is not exact.link_model.geometry
+        assert c.link_model.geometry is not free.link_model.geometry

@@ -95,6 +95,12 @@ class CollisionChecker:
         the larger side of ``B`` (or of the box around the obstacles and the
         arm's reach when there is no ``B``). The test against ``B`` is exact:
         a link may lie on ``B``'s border but not cross it.
+    share : CollisionChecker, optional
+        A checker of the same obstacles and bounds (another arm, such as the
+        thick arm of :class:`~pfik.collision.clearance.ClearanceChecker`): its
+        convex pieces and fcl prisms, which no check moves, are reused when
+        the working frames agree, rather than built again. The answers are
+        the same either way.
 
     Attributes
     ----------
@@ -141,6 +147,7 @@ class CollisionChecker:
         *,
         self_collision: bool = True,
         tolerance: float = DEFAULT_TOLERANCE,
+        share: CollisionChecker | None = None,
     ) -> None:
         if not isinstance(chain, Chain):
             raise TypeError(f"chain: expected a pfik.Chain, got {type(chain).__name__}")
@@ -169,7 +176,9 @@ class CollisionChecker:
         self.bounds: FloatArray | None = b
         self.self_collision = bool(self_collision)
         self.tolerance = tol
-        model = LinkModel.build(chain, polys, b, self_collision=self.self_collision, tolerance=tol)
+        same = share is not None and _same_obstacles(share, polys, b)
+        model = LinkModel.build(chain, polys, b, self_collision=self.self_collision, tolerance=tol,
+                                share=share.link_model if same else None)
         self.link_model = model
         self.size = model.frame.scale * WORKING_SIZE
         self.contact_distance = tol * self.size
@@ -460,6 +469,16 @@ def _rebuild(
     tolerance: float,
 ) -> CollisionChecker:
     return CollisionChecker(chain, obstacles, bounds, self_collision=self_collision, tolerance=tolerance)
+
+
+def _same_obstacles(other: CollisionChecker, polys: tuple[FloatArray, ...],
+                    bounds: FloatArray | None) -> bool:
+    """Whether ``other`` has exactly these obstacles and bounds (scene units)."""
+    if (other.bounds is None) != (bounds is None) or len(other.obstacles) != len(polys):
+        return False
+    if bounds is not None and not np.array_equal(other.bounds, bounds):
+        return False
+    return all(np.array_equal(a, p) for a, p in zip(other.obstacles, polys, strict=True))
 
 
 def _check_polygon(vertices: ArrayLike, name: str) -> FloatArray:

@@ -89,8 +89,9 @@ class ClearanceChecker:
                       thickness=chain.thickness + 2 * c)
         self.clearance = c
         self.obstacles = scene.obstacles
-        self._thick = CollisionChecker(thick, scene.obstacles, scene.bounds)
         self._exact = exact if exact is not None else CollisionChecker.from_scene(scene)
+        share = self._exact if isinstance(self._exact, CollisionChecker) else None
+        self._thick = CollisionChecker(thick, scene.obstacles, scene.bounds, share=share)
         self._one_pass = _OnePass.build(self._thick, self._exact)
 
     def in_collision(self, thetas: ArrayLike) -> NDArray[np.bool_]:

@@ -162,14 +162,23 @@ class LinkModel:
         *,
         self_collision: bool,
         tolerance: float,
+        share: LinkModel | None = None,
     ) -> LinkModel:
         """The model of ``chain`` among ``obstacles`` in ``bounds`` (scene units, validated).
 
         ``tolerance`` is the contact band as a fraction of the scene size.
+        ``share``: a model of the same ``obstacles``; its convex pieces and
+        fcl prisms (read-only) are reused when its working frame is this
+        model's (as it is whenever ``bounds`` is given), instead of being
+        built again.
         """
         frame = working_frame(chain, obstacles, bounds)
         s = frame.scale
-        geometry = ObstacleGeometry.build(list(obstacles), frame)
+        if (share is not None and share.frame.scale == frame.scale
+                and np.array_equal(share.frame.origin, frame.origin)):
+            geometry = share.geometry
+        else:
+            geometry = ObstacleGeometry.build(list(obstacles), frame)
         eps = tolerance * WORKING_SIZE
         base = frame.to_working(chain.base)
         lengths = chain.lengths / s
