@@ -109,7 +109,7 @@ def self_hits(model: LinkModel, q: LinkPoses, pairs: PairSet | None = None) -> B
     gap = centre[..., 1] - centre[..., 0]
     # Cheap first: two links whose bounding circles are apart cannot touch.
     near = np.abs(gap) <= ps.reach
-    if not near.any():
+    if not np.count_nonzero(near):
         return near
     raw = q.heading[:, ps.pairs]
     heading = np.conj(raw)

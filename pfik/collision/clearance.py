@@ -170,7 +170,7 @@ class _OnePass:
         th, batch = configurations(q, t.n_links)
         kin = forward_kinematics(th, t.lengths, t.base)
         hit = collides(t, self.thick_boxes, self.request, t.poses(th, kin))
-        if not hit.all():
+        if np.count_nonzero(hit) < hit.size:
             # The exact check on the whole batch, skipping the rows the thick
             # one failed: the broad phase then finds the same pairs in the same
             # order as on the rows left alone, and fcl gives the same answers.

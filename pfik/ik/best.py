@@ -38,7 +38,7 @@ def set_best(cloud: Cloud, where: BoolArray, theta: FloatArray, ee: NDArray[np.c
     ``theta``, ``ee``, ``error`` and ``dist`` are new arrays, one row per
     cloud of ``where``.
     """
-    if where.all():  # every cloud (one solve, mostly): the new arrays are the bests
+    if np.count_nonzero(where) == where.size:  # every cloud (one solve, mostly): the new arrays are the bests
         return cloud._replace(best=theta, has_best=where, best_error=error,
                               best_end_effector=ee, best_distance=dist)
     best, has = cloud.best.copy(), cloud.has_best.copy()
@@ -64,7 +64,7 @@ def remember_best(cloud: Cloud, cand: FloatArray, ee: NDArray[np.complex128],
     best = cand[g, i]
     inside = cand <= tolerance
     within = best <= tolerance
-    if within.any():
+    if np.count_nonzero(within):
         delta = (cloud.particles - cloud.start[:, None, :] + np.pi) % _TWO_PI - np.pi
         dist = np.where(inside, np.sqrt(np.einsum("gij,gij->gi", delta, delta)), np.inf)
         k = dist.argmin(axis=1)
@@ -76,7 +76,7 @@ def remember_best(cloud: Cloud, cand: FloatArray, ee: NDArray[np.complex128],
         take = np.zeros(cand.shape[0], dtype=bool)
         dist_taken = np.full(cand.shape[0], np.inf)
     take |= ~within & (best < cloud.best_error)
-    if not take.any():
+    if not np.count_nonzero(take):
         return cloud
     rows, cols = g[take], i[take]
     return set_best(cloud, take, cloud.particles[rows, cols], ee[rows, cols],

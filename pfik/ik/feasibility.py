@@ -175,7 +175,7 @@ class Feasibility:
     def __call__(self, theta: FloatArray, kin: Kinematics) -> BoolArray:
         """``fac()`` of every configuration (any batch shape before the last axis)."""
         ok = self.cheap(theta, kin)
-        if self.checker is not None and ok.any():
+        if self.checker is not None and np.count_nonzero(ok):
             idx = np.nonzero(ok)
             ok[idx] = ~self.collides(theta[idx])
         return ok
@@ -204,7 +204,7 @@ class Feasibility:
             return ok, pending.copy()
         first = ok & (errors <= tolerance)
         done = np.zeros(ok.shape[0], dtype=bool)
-        if first.any():
+        if np.count_nonzero(first):
             idx = np.nonzero(first)
             free = ~self.collides(theta[idx])
             ok[idx] = free

@@ -366,13 +366,14 @@ class ParticleFilterIK(Stepping):
             cloud = stages.weights(cloud, spec, fac, aims, tolerance, near_target_first=lazy)
             out.iterations[active] = iteration
             going = cloud.best_error > tolerance
-            if not going.any():  # all done: nothing to select or mutate
+            n_going = np.count_nonzero(going)  # (cheaper than .any() and .all())
+            if not n_going:  # all done: nothing to select or mutate
                 out.store(active, cloud)
                 if records is not None:
                     records.append(iteration_record(cloud, iteration, targets[0], fac))
                 active = active[:0]
                 break
-            if not going.all():
+            if n_going < going.size:
                 out.store(active[~going], cloud.take((~going).nonzero()[0]))
                 if records is not None:
                     records.append(iteration_record(cloud, iteration, targets[0], fac))

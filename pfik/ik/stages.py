@@ -127,12 +127,12 @@ def initialise(
     else:
         now = passes & ((err0 <= tolerance) | (not defer))
         free = now.copy()
-        if now.any():
+        if np.count_nonzero(now):
             free[now] = ~feasibility.collides(start[now])
         state = state._replace(start_pending=passes & ~now)
-    if free.all():  # every start (one solve, mostly): no rows to pick
+    if np.count_nonzero(free) == free.size:  # every start (one solve, mostly): no rows to pick
         state = set_best(state, free, start, ee0, err0, np.zeros(g))
-    elif free.any():
+    elif np.count_nonzero(free):
         state = set_best(state, free, start[free], ee0[free], err0[free],
                           np.zeros(int(free.sum())))
     return state
@@ -232,11 +232,11 @@ def weights(
     else:
         ok = feasibility(theta, kin)
         start_free = pending.copy()
-        if pending.any():
+        if np.count_nonzero(pending):
             start_free[pending] = ~feasibility.collides(cloud.start[pending])
-    if pending.any():
+    if np.count_nonzero(pending):
         cloud = cloud._replace(start_pending=np.zeros_like(pending))
-    if start_free.any():
+    if np.count_nonzero(start_free):
         # A pending start passed the limits and B already (initialise).
         ee0 = _fk(cloud.start[start_free], spec).end_effector
         cloud = set_best(cloud, start_free, cloud.start[start_free], ee0,
@@ -255,7 +255,7 @@ def weights(
             feasible, cand = ok, np.where(ok, err, np.inf)
         s = cand.min(axis=1)
         some = np.isfinite(s)  # clouds with a feasible particle
-        every = bool(some.all())
+        every = np.count_nonzero(some) == some.size
         # (a cloud with no feasible particle has s = inf: its factor is -0, no warning)
         scale = (-0.5 / np.maximum(s * s, spec.s2_floor))[:, None]
     logw = (err * err) * scale
@@ -302,9 +302,12 @@ def resample(cloud: Cloud, spec: FilterSpec, rng: np.random.Generator) -> Cloud:
     """
     w = cloud.weights
     g, n = w.shape
-    total = w.sum(axis=1)
-    need = (total > 0) & (total * total < spec.ess_threshold * n * np.einsum("gi,gi->g", w, w))
-    if not need.any():
+    if spec.ess_threshold > 0:
+        total = w.sum(axis=1)
+        need = (total > 0) & (total * total < spec.ess_threshold * n * np.einsum("gi,gi->g", w, w))
+    else:  # never (pfik's preset): no sums to compute
+        need = spec.fresh_arrays(1)["resampled"] if g == 1 else np.zeros(g, dtype=bool)
+    if not np.count_nonzero(need):
         same = spec.fresh_arrays(1)["indexes"] if g == 1 else np.broadcast_to(np.arange(n), (g, n))
         return cloud._replace(resampled=need, indexes=same)
     idx = np.tile(np.arange(n), (g, 1))

@@ -52,6 +52,9 @@ class View(NamedTuple):
     group : (N,) ndarray of int or None
         Which cloud each particle belongs to (a batch steps one cloud per
         target); ``None``: all in one cloud.
+    aim : complex or None
+        The one target seen from the base, when every row has it (``None``
+        otherwise): the same numbers as ``to_target``, as a Python scalar.
     """
 
     theta: FloatArray
@@ -63,6 +66,7 @@ class View(NamedTuple):
     to_target: ComplexArray
     reach: float
     group: IntArray | None = None
+    aim: complex | None = None
 
 
 def view_of(
@@ -75,14 +79,17 @@ def view_of(
     """
     r = kin.offsets()  # a new, contiguous array
     rel = kin.end_effector - base if base else kin.end_effector
+    aim = None
     if isinstance(target, np.ndarray):
         to_target = target - base
+        err = to_target - rel
     else:
-        to_target = np.full(rel.shape, complex(target) - base)
-    err = to_target - rel
+        aim = complex(target) - base
+        to_target = np.full(rel.shape, aim)
+        err = aim - rel
     rv = r.view(np.float64)
     s1 = np.einsum("ij,ij->i", rv, rv)
-    return View(theta, rel, r, err, np.abs(err), s1, to_target, reach, group)
+    return View(theta, rel, r, err, np.abs(err), s1, to_target, reach, group, aim)
 
 
 class Move(NamedTuple):

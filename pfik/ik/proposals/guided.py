@@ -77,17 +77,19 @@ class Guided:
         all_tried = False  # every row did (then no step is a long one to fold)
         if self.fold is not None:
             far = view.e[rows] > self.fold.far * view.reach
-            if far.all():  # from the straight arm, mostly: no indexing needed
+            # (np.count_nonzero: a third of the cost of .all() and .any() on a few flags)
+            n_far = np.count_nonzero(far)
+            if n_far == k:  # from the straight arm, mostly: no indexing needed
                 ok, steps = fold_steps(view, rows, u[1], u[2])
                 rest, tried, all_tried = ~ok, far, True
-            elif far.any():
+            elif n_far:
                 ok, st = fold_steps(view, rows[far], u[1][far], u[2][far])
                 idx = far.nonzero()[0]
                 steps[idx[ok]] = st[ok]
                 rest = np.ones(k, dtype=bool)
                 rest[idx[ok]] = False
                 tried = far
-        if rest is not None and not rest.any():
+        if rest is not None and not np.count_nonzero(rest):
             return Move(rows, steps)
         if self.dls is None:
             idx = np.arange(k) if rest is None else rest.nonzero()[0]

@@ -239,7 +239,7 @@ class SelfMotion:
                     > limit)[view.group[rows]]
         if self.share < 1.0:
             pick &= rng.random(rows.size) < self.share
-        if not pick.any():
+        if not np.count_nonzero(pick):
             return self.otherwise(view, rows, rng)
         mine = rows[pick]
         ok, steps = self_motion_steps(view, mine, stratified(view, mine, rng.random(mine.size)))
