@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import shapely
@@ -554,6 +556,32 @@ def test_motion_starting_in_collision_and_bounds_and_self():
     assert CollisionChecker(Chain([1.0] * 4), [], self_collision=False).motion_is_free(
         [0.0, 1.2, 1.2, 1.2], [0.0, 1.8, 1.8, 1.8]
     )
+
+
+def test_a_start_known_free_is_not_checked_again():
+    scene = load_scene("cluttered")
+    calls = []
+
+    class Counting(CollisionChecker):
+        def in_collision(self, theta):
+            calls.append(np.shape(theta))
+            return super().in_collision(theta)
+
+    checker = Counting.from_scene(scene)
+    path = np.linspace(scene.initial, scene.initial + 0.1, 4)
+    plain = CollisionChecker.from_scene(scene)
+    for a, b in itertools.pairwise(path):
+        want = plain.motion_is_free(a, b)
+        calls.clear()
+        got = checker.motion_is_free(a, b, start_free=True)
+        assert calls == [] and (got.free, got.fraction, got.reason) == (want.free, want.fraction, want.reason)
+    # A path checks its first pose only: each motion certified free ends on a free pose.
+    calls.clear()
+    assert checker.path_is_free(path) and calls == [(scene.chain.n_links,)]
+    # Without start_free a colliding start is still caught.
+    wall = [(0.5, -1.0), (0.7, -1.0), (0.7, 1.0), (0.5, 1.0)]
+    blocked = CollisionChecker(Chain([1.0, 1.0]), [wall], bounds=BOUNDS)
+    assert blocked.motion_is_free([0.0, 0.0], [np.pi, 0.0]).reason == "start_in_collision"
 
 
 def test_iteration_limit_is_reported_as_not_free():

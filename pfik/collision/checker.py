@@ -401,6 +401,7 @@ class CollisionChecker:
         theta_b: ArrayLike,
         *,
         max_iterations: int = 10_000,
+        start_free: bool = False,
     ) -> MotionCheck:
         """Whether the straight joint-space motion ``theta_a -> theta_b`` is free throughout.
 
@@ -419,6 +420,11 @@ class CollisionChecker:
         max_iterations : int, optional
             Advancement steps before giving up; the motion is then reported
             blocked with reason ``"iteration_limit"``.
+        start_free : bool, optional
+            The caller knows ``theta_a`` is free (a pose this checker passed,
+            or the end of a motion it certified): its check is skipped. The
+            test is sound only from a free start, so leave this False for
+            any other.
 
         Returns
         -------
@@ -437,7 +443,8 @@ class CollisionChecker:
         >>> bool(result), round(result.fraction, 3)  # first touch at atan2(0.9, 1.1) / (pi / 2)
         (False, 0.437)
         """
-        return check_motion(self, theta_a, theta_b, max_iterations=max_iterations)
+        return check_motion(self, theta_a, theta_b, max_iterations=max_iterations,
+                            start_free=start_free)
 
     def path_is_free(
         self, configurations: ArrayLike, *, max_iterations: int = 10_000
@@ -514,6 +521,7 @@ def check_motion(
     theta_b: ArrayLike,
     *,
     max_iterations: int = 10_000,
+    start_free: bool = False,
 ) -> MotionCheck:
     """Whether the straight joint-space motion ``theta_a -> theta_b`` is free throughout.
 
@@ -526,6 +534,9 @@ def check_motion(
     max_iterations : int, optional
         Give up (and report the motion as not free, reason
         ``"iteration_limit"``) after this many advancement steps.
+    start_free : bool, optional
+        ``theta_a`` is known to be free: skip its check (see
+        :meth:`CollisionChecker.motion_is_free`).
 
     Returns
     -------
@@ -552,7 +563,7 @@ def check_motion(
     b = _single(checker, theta_b, "theta_b")
     # in_collision gives contacts' verdict (the same broad and narrow phase,
     # stopping at the first contact): the full report only for a blocked start.
-    if checker.in_collision(a):
+    if not start_free and checker.in_collision(a):
         return MotionCheck(False, 0.0, a, checker.contacts(a).first(), 0, "start_in_collision")
     return advance(checker.link_model, a, b, max_iterations=int(max_iterations), boxes=checker._boxes)
 
@@ -586,7 +597,9 @@ def check_path(
         return MotionCheck(True, 1.0, path[0], None, 0, "free")
     total = 0
     for seg in range(len(path) - 1):
-        res = check_motion(checker, path[seg], path[seg + 1], max_iterations=max_iterations)
+        # A motion certified free ends on a free pose: the next one starts there.
+        res = check_motion(checker, path[seg], path[seg + 1], max_iterations=max_iterations,
+                           start_free=seg > 0)
         total += res.iterations
         if not res.free:
             return MotionCheck(

@@ -107,6 +107,7 @@ class _Stages:
     iterations: int = 0
     repairs: int = 0
     stage: int = 0  # the target being worked on, for the records
+    start_checked: bool = False  # a motion check has passed R_0 (see motion())
 
     def _run(self, i: int, target: FloatArray, start: FloatArray, limit: int,
              clock: str) -> Any:
@@ -177,9 +178,14 @@ class _Stages:
         return wrap_angles(b) + (a - wrap_angles(a))
 
     def motion(self, a: FloatArray, b: FloatArray, clock: str = "motion") -> Any:
+        # Every motion starts at R_0 or on a pose a motion check certified, so
+        # once one check has passed R_0 the starts need no check of their own.
         with timer(self.timings, clock):
-            return self.checker.motion_is_free(
-                a, b, max_iterations=self.params.motion_iterations)
+            check = self.checker.motion_is_free(
+                a, b, max_iterations=self.params.motion_iterations,
+                start_free=self.start_checked)
+        self.start_checked = check.reason != "start_in_collision"
+        return check
 
     def advance(self, start: FloatArray, target: FloatArray, limit: int) -> list[FloatArray]:
         """The new poses of one stage towards ``target`` (none when the arm cannot move).
@@ -257,7 +263,8 @@ def follow(
         filters that keep a clearance from the obstacles first); otherwise the
         closest acceptable pose any of them found is taken.
     checker : CollisionChecker
-        Anything with ``motion_is_free(theta_a, theta_b, max_iterations=)``.
+        Anything with ``motion_is_free(theta_a, theta_b, max_iterations=,
+        start_free=)`` (``start_free``: ``theta_a`` is known to be free).
     parameters : PlanParameters, optional
         Stage limits, tolerances and repairs; default ``PlanParameters()``.
     rng : int, numpy.random.Generator or None
