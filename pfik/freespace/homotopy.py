@@ -31,6 +31,7 @@ Lengths are in scene units.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -76,9 +77,10 @@ class _Walker:
     def segment(self, t: int, p: FloatArray, q: FloatArray, out: list[Crossing]) -> int | None:
         """Walk from ``p`` (in trapezoid ``t``) to ``q``; the trapezoid of ``q``, or None if blocked."""
         dx = q[0] - p[0]
+        qx, qy = float(q[0]), float(q[1])
         for _ in range(len(self.traps) + 1):
             trap = self.traps[t]
-            if trap.contains(q):
+            if trap.contains_xy(qx, qy):
                 return t
             if dx == 0.0:
                 return None  # leaves through the top or bottom: into an obstacle
@@ -217,16 +219,16 @@ def _portals(tmap: TrapezoidalMap, word: list[Crossing]) -> list[tuple[Point, Po
     return portals
 
 
-def _taut_paths(tmap: TrapezoidalMap, polyline: ArrayLike,
-                stops: Sequence[int] | None) -> list[FloatArray] | None:
-    """The taut curve from the polyline's start to each stop (default its end)."""
+def _taut_points(tmap: TrapezoidalMap, polyline: ArrayLike,
+                 stops: Sequence[int] | None) -> list[list[Point]] | None:
+    """The taut curve from the polyline's start to each stop (default its end), as points."""
     pts = _polyline(polyline)
     words = wall_crossings(tmap, pts, stops)
     if words is None:
         return None
     ends = [len(pts) - 1] if stops is None else stops
     start = tuple(pts[0])
-    return [np.array(_funnel(start, tuple(pts[end]), _portals(tmap, word)), dtype=float)
+    return [_funnel(start, tuple(pts[end]), _portals(tmap, word))
             for word, end in zip(words, ends, strict=True)]
 
 
@@ -254,8 +256,8 @@ def taut_path(tmap: TrapezoidalMap, polyline: ArrayLike) -> FloatArray | None:
     >>> taut_path(tmap, loop).tolist()          # under the box and up its right side
     [[0.5, 1.5], [1.0, 1.0], [2.0, 1.0], [2.5, 2.5]]
     """
-    paths = _taut_paths(tmap, polyline, None)
-    return None if paths is None else paths[0]
+    paths = _taut_points(tmap, polyline, None)
+    return None if paths is None else np.array(paths[0], dtype=float)
 
 
 def taut_lengths(tmap: TrapezoidalMap, polyline: ArrayLike, stops: Sequence[int]) -> FloatArray | None:
@@ -286,7 +288,9 @@ def taut_lengths(tmap: TrapezoidalMap, polyline: ArrayLike, stops: Sequence[int]
     >>> taut_lengths(tmap, arm_then_path, [2, 4]).round(3).tolist()   # round the box's right side
     [3.0, 3.769]
     """
-    paths = _taut_paths(tmap, polyline, stops)
+    paths = _taut_points(tmap, polyline, stops)
     if paths is None:
         return None
-    return np.array([float(np.hypot(*np.diff(p, axis=0).T).sum()) for p in paths])
+    # A taut curve has a few corners: Python floats beat numpy calls per stop here.
+    return np.array([sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(p))
+                     for p in paths])

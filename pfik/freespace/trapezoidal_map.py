@@ -193,6 +193,14 @@ class Trapezoid:
     def contains(self, point: ArrayLike) -> bool:
         """Whether ``point`` lies in the closed trapezoid (exact test)."""
         x, y = (float(v) for v in as_point(point, "point"))
+        return self.contains_xy(x, y)
+
+    def contains_xy(self, x: float, y: float) -> bool:
+        """:meth:`contains` for a point given as two floats (scene units), not validated.
+
+        For inner loops that validated their points once (the walks of
+        :mod:`pfik.freespace.homotopy`).
+        """
         c = self._map._corners[self.id]
         if not (c[0, 0] <= x <= c[1, 0]):
             return False
