@@ -21,6 +21,7 @@ from pfik.freespace import (
     FreeSpaceError,
     Roadmap,
     TrapezoidalMap,
+    first_taut_over,
     optimal_path,
     shortest_path_length,
     taut_lengths,
@@ -155,3 +156,26 @@ def test_detours_inside_a_trapezoid_change_nothing(obstacles, seed):
         assert wall_crossings(tmap, curve) == wall_crossings(tmap, path.points)
         assert length(taut_path(tmap, curve)) == pytest.approx(length(taut_path(tmap, path.points)),
                                                                rel=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(convex_obstacle(), min_size=1, max_size=4), st.integers(0, 2**16),
+       st.floats(0.0, 1.5))
+def test_the_first_stop_over_a_limit_is_the_scan_of_taut_lengths(obstacles, seed, fraction):
+    tmap = TrapezoidalMap(BOUNDS, obstacles, rng=seed)
+    pts = free_points(tmap, seed, 3)
+    assume(len(pts) >= 3)
+    paths = Roadmap(tmap).paths(pts[0], pts[1], k=2) + Roadmap(tmap).paths(pts[1], pts[2], k=1)
+    assume(paths)
+    for path in paths:
+        curve = path.points
+        stops = list(range(1, len(curve)))
+        lengths = taut_lengths(tmap, curve, stops)
+        limit = fraction * float(lengths.max())
+        over = np.flatnonzero(lengths > limit)
+        got = first_taut_over(tmap, curve, stops, limit)
+        if len(over):  # the same stop, and its length bit for bit
+            assert got == (int(over[0]), float(lengths[over[0]]))
+        else:
+            assert got is None
+    assert first_taut_over(tmap, [(-1.0, -1.0), (0.5, 0.5)], [1], 0.0) is None  # not free

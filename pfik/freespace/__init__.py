@@ -14,10 +14,10 @@ polygons ``S`` and points; lengths are in scene units.
 * :func:`partition` -- intermediate targets along a path (second section 5.3);
 * :func:`shortest_path`, :func:`shortest_path_length`,
   :class:`VisibilityGraph` -- the exact shortest free path, for comparison;
-* :func:`taut_path`, :func:`taut_lengths`, :func:`wall_crossings` -- the
-  shortest curve that a given curve can be pulled to without crossing an
-  obstacle (its homotopy class), which tells the planner which paths an arm
-  of a given length can follow.
+* :func:`taut_path`, :func:`taut_lengths`, :func:`first_taut_over`,
+  :func:`wall_crossings` -- the shortest curve that a given curve can be
+  pulled to without crossing an obstacle (its homotopy class), which tells
+  the planner which paths an arm of a given length can follow.
 
 Examples
 --------
@@ -38,7 +38,7 @@ from pfik.freespace.decomposition import (
     SegmentCrossingError,
     TrapezoidalDecomposition,
 )
-from pfik.freespace.homotopy import taut_lengths, taut_path, wall_crossings
+from pfik.freespace.homotopy import first_taut_over, taut_lengths, taut_path, wall_crossings
 from pfik.freespace.optimal_path import optimal_path
 from pfik.freespace.partition import partition
 from pfik.freespace.roadmap import FreePath, Roadmap
@@ -56,6 +56,7 @@ __all__ = [
     "TrapezoidalMap",
     "VisibilityGraph",
     "Wall",
+    "first_taut_over",
     "optimal_path",
     "partition",
     "shortest_path",

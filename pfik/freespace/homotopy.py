@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from pfik.freespace._common import FreeSpaceError
 from pfik.freespace.trapezoidal_map import TrapezoidalMap
 
-__all__ = ["taut_lengths", "taut_path", "wall_crossings"]
+__all__ = ["first_taut_over", "taut_lengths", "taut_path", "wall_crossings"]
 
 FloatArray = NDArray[np.float64]
 Point = tuple[float, float]
@@ -291,6 +291,69 @@ def taut_lengths(tmap: TrapezoidalMap, polyline: ArrayLike, stops: Sequence[int]
     paths = _taut_points(tmap, polyline, stops)
     if paths is None:
         return None
-    # A taut curve has a few corners: Python floats beat numpy calls per stop here.
-    return np.array([sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(p))
-                     for p in paths])
+    return np.array([_length(p) for p in paths])
+
+
+def first_taut_over(tmap: TrapezoidalMap, polyline: ArrayLike, stops: Sequence[int],
+                    limit: float) -> tuple[int, float] | None:
+    """The first of ``stops`` whose taut length (:func:`taut_lengths`) exceeds ``limit``.
+
+    The same answer as scanning ``taut_lengths(tmap, polyline, stops)``, for
+    less work: the taut curve to a stop is no longer than the taut curve to
+    an earlier stop followed by the polyline between the two (that
+    concatenation is one of the curves of the class), so a stop within
+    ``limit`` by this bound needs no taut curve of its own.
+
+    Parameters
+    ----------
+    tmap : TrapezoidalMap
+        The map of the free space.
+    polyline : (m, 2) array_like
+        A curve with free straight pieces, scene units.
+    stops : sequence of int
+        Increasing vertex indices.
+    limit : float
+        Scene units.
+
+    Returns
+    -------
+    (int, float) or None
+        The stop's position in ``stops`` and its taut length; ``None`` when
+        no stop exceeds ``limit``, or when the polyline is not free (then
+        there is no class to measure).
+
+    Examples
+    --------
+    >>> tmap = TrapezoidalMap((0, 0, 4, 3), [[(1, 1), (2, 1), (2, 2), (1, 2)]], rng=0)
+    >>> arm_then_path = [(0, 0.5), (1.5, 0.5), (3.0, 0.5), (3.0, 2.5), (1.5, 2.5)]
+    >>> taut_lengths(tmap, arm_then_path, [2, 3, 4]).round(3).tolist()
+    [3.0, 3.864, 3.769]
+    >>> k, length = first_taut_over(tmap, arm_then_path, [2, 3, 4], 3.8)
+    >>> k, round(length, 3)
+    (1, 3.864)
+    >>> print(first_taut_over(tmap, arm_then_path, [2, 3, 4], 4.0))
+    None
+    """
+    pts = _polyline(polyline)
+    ends = [int(k) for k in stops]
+    words = wall_crossings(tmap, pts, ends)
+    if words is None:
+        return None
+    piece = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(pts.tolist())]
+    start = tuple(pts[0])
+    bound, last = math.inf, 0  # an upper bound on the taut length at vertex ``last``
+    for i, (word, end) in enumerate(zip(words, ends, strict=True)):
+        bound += sum(piece[last:end])
+        last = end
+        # (a margin far above rounding: the bound's sums are not the exact length's)
+        if bound * (1.0 + 1e-12) <= limit:
+            continue
+        bound = _length(_funnel(start, tuple(pts[end]), _portals(tmap, word)))
+        if bound > limit:
+            return i, bound
+    return None
+
+
+def _length(points: list[Point]) -> float:
+    """Length of a polyline given as points (a taut curve has a few: Python floats, no numpy)."""
+    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(points))

@@ -232,18 +232,16 @@ def taut_ruling(tmap: Any, chain: Chain, initial: ArrayLike, index: int,
     curve of that homotopy class (:func:`pfik.freespace.taut_lengths`) is longer
     than the arm at some target, the arm cannot get there. See :class:`RuledOut`.
     """
-    from pfik.freespace import taut_lengths
+    from pfik.freespace import first_taut_over
 
     joints = chain.joint_positions(initial)
     curve = np.vstack([joints, targets])
-    needed = taut_lengths(tmap, curve, range(len(joints), len(curve)))
-    if needed is None:
-        return None  # a link of R_0 touches the map's boundary: no class to speak of
-    over = np.flatnonzero(needed > chain.reach * (1 + 1e-9))
-    if not len(over):
+    # None also when a link of R_0 touches the map's boundary: no class to speak of.
+    over = first_taut_over(tmap, curve, range(len(joints), len(curve)), chain.reach * (1 + 1e-9))
+    if over is None:
         return None
-    k = int(over[0])
-    return RuledOut(index=index, stage=k, needed=float(needed[k]), optimal_path=optimal)
+    k, needed = over
+    return RuledOut(index=index, stage=k, needed=needed, optimal_path=optimal)
 
 
 def _candidates(free_space: FreeSpace, paths: Sequence[Any], scene: Scene,
