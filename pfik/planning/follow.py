@@ -184,7 +184,7 @@ class _Stages:
             check = self.checker.motion_is_free(
                 a, b, max_iterations=self.params.motion_iterations,
                 start_free=self.start_checked)
-        self.start_checked = check.reason != "start_in_collision"
+        self.start_checked = getattr(check, "reason", "") != "start_in_collision"
         return check
 
     def advance(self, start: FloatArray, target: FloatArray, limit: int) -> list[FloatArray]:
