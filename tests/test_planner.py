@@ -391,6 +391,36 @@ def test_follow_alone_reaches_targets_on_a_line():
     assert_free(scene, traj.configurations)
 
 
+class _RecordingChecker:
+    """The scene's checker, recording the start_free flag of every motion check."""
+
+    def __init__(self, checker):
+        self.checker, self.flags = checker, []
+
+    def motion_is_free(self, a, b, *, max_iterations, start_free=False):
+        self.flags.append(start_free)
+        return self.checker.motion_is_free(a, b, max_iterations=max_iterations,
+                                           start_free=start_free)
+
+
+def test_follow_checks_the_start_of_its_first_motion_only():
+    scene = pfik.load_scene("gap")
+    exact = CollisionChecker.from_scene(scene)
+    ik = pfik.ParticleFilterIK(scene.chain, checker=exact)
+    line = np.linspace((2.4, 0.0), (2.0, 0.5), 6)[1:]
+    motions = _RecordingChecker(exact)
+    traj = follow(scene.chain, line, scene.initial, scene.goal, ik, motions, rng=0)
+    assert len(motions.flags) >= 5 and motions.flags[0] is False and all(motions.flags[1:])
+    assert_free(scene, traj.configurations)
+    # From a pose in collision every motion's start is checked, and none is taken.
+    wall = np.array([(0.9, -0.3), (1.1, -0.3), (1.1, 0.3), (0.9, 0.3)])
+    blocked = _RecordingChecker(CollisionChecker(scene.chain, [*scene.obstacles, wall],
+                                                 scene.bounds))
+    stuck = follow(scene.chain, line, scene.initial, scene.goal, ik, blocked, rng=0)
+    assert blocked.flags and not any(blocked.flags)
+    assert len(stuck.configurations) == 1
+
+
 class _Teleport:
     """A fake IK that always answers the same far-away (free) pose."""
 
