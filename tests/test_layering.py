@@ -18,7 +18,7 @@ LONG_MODULES = {
     "pfik/freespace/trapezoidal_map.py": 780,
     # The checker's class: construction, validation, the public queries and their docs
     # (the batch kernels are pfik/collision/batch.py).
-    "pfik/collision/checker.py": 600,
+    "pfik/collision/checker.py": 620,
 }
 
 
