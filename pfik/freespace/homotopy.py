@@ -339,7 +339,7 @@ def first_taut_over(tmap: TrapezoidalMap, polyline: ArrayLike, stops: Sequence[i
     words = wall_crossings(tmap, pts, ends)
     if words is None:
         return None
-    piece = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(pts.tolist())]
+    piece = _piece_lengths(pts.tolist())
     start = tuple(pts[0])
     bound, last = math.inf, 0  # an upper bound on the taut length at vertex ``last``
     for i, (word, end) in enumerate(zip(words, ends, strict=True)):
@@ -354,6 +354,11 @@ def first_taut_over(tmap: TrapezoidalMap, polyline: ArrayLike, stops: Sequence[i
     return None
 
 
-def _length(points: list[Point]) -> float:
-    """Length of a polyline given as points (a taut curve has a few: Python floats, no numpy)."""
-    return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(points))
+def _piece_lengths(points: Sequence[Sequence[float]]) -> list[float]:
+    """Lengths of a polyline's pieces, in Python floats (a few points: no numpy calls)."""
+    return [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(points)]
+
+
+def _length(points: Sequence[Sequence[float]]) -> float:
+    """Length of a polyline given as points."""
+    return sum(_piece_lengths(points))

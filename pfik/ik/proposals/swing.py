@@ -54,22 +54,18 @@ def swing(view: View, rows: IntArray) -> Swung:
     """The swing of particles ``rows`` (no turn where the target sits on the base)."""
     rel = view.rel[rows]
     radius = np.abs(rel)
+    on_base = None  # rows whose target sits on the base (None: none can)
     # (np.abs, not abs: Python's complex abs may differ from numpy's in the last bit)
-    if view.aim is not None and (dist := float(np.abs(view.aim))) > 1e-12 * view.reach:
+    if view.aim is not None and (d := float(np.abs(view.aim))) > 1e-12 * view.reach:
         # One target off the base for every row (one cloud): the same
         # arithmetic with a Python scalar for it, a few numpy calls fewer.
-        to_target = view.aim
-        w = to_target * rel.conj()
-        err = to_target * (1.0 - radius / dist)
-        e2 = (dist - radius) ** 2
-        rot = w / (np.abs(w) + 1e-300)
-        return Swung(turn=np.arctan2(w.imag, w.real), r=view.r[rows] * rot[:, None], err=err,
-                     e2=e2)
-    to_target = view.to_target[rows]
-    dist = np.abs(to_target)
+        to_target, dist = view.aim, d
+    else:
+        to_target = view.to_target[rows]
+        dist = np.abs(to_target)
+        on_base = ~(dist > 1e-12 * view.reach)
     w = to_target * rel.conj()
-    on_base = ~(dist > 1e-12 * view.reach)
-    if np.count_nonzero(on_base):  # no direction to turn to: no swing for those
+    if on_base is not None and np.count_nonzero(on_base):  # no direction to turn to: no swing
         w[on_base] = 1.0
         safe = np.where(on_base, 1.0, dist)
         err = np.where(on_base, view.err[rows], to_target * (1.0 - radius / safe))
