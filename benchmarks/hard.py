@@ -104,7 +104,6 @@ def cases(quick: bool) -> list[tuple[str, int]]:
 
 def main(quick: bool = False) -> None:
     seeds = range(1 if quick else 10)
-    ompl_seeds = range(1 if quick else 10)
     fallback_cap = 2.0 if quick else 5.0
     ompl_cap = 2.0 if quick else 5.0
     table = Table("hard", "Hard scenes: pfik (withdrawal, filter, then OMPL fallback) vs OMPL "
@@ -114,6 +113,10 @@ def main(quick: bool = False) -> None:
         scene = passages.family(family)(n)
         independent = Recheck(scene)
         times, ok, methods, bad = [], 0, [], 0
+        o_times, o_ok, o_bad = [], 0, 0
+        checker = CollisionChecker.from_scene(scene)
+        # pfik and OMPL take turns seed by seed: a slow spell of the shared machine
+        # (several seconds, 1.3-1.8x) then falls on both alike.
         for seed in seeds:
             t0 = time.process_time()
             r = pfik.plan(scene, rng=seed, attempts=ATTEMPTS, withdraw=True, fallback="ompl",
@@ -123,9 +126,6 @@ def main(quick: bool = False) -> None:
                 ok += 1
                 methods.append(r.found_by)
                 bad += independent.collisions(r.configurations)
-        o_times, o_ok, o_bad = [], 0, 0
-        checker = CollisionChecker.from_scene(scene)
-        for seed in ompl_seeds:
             q_goal = goal_pose(scene, family, n, seed)
             if q_goal is None:
                 o_times.append(float("nan"))
@@ -152,7 +152,8 @@ def main(quick: bool = False) -> None:
     table.notes += [
         f"pfik: plan(attempts={ATTEMPTS}, withdraw=True, fallback='ompl', "
         f"fallback_time={fallback_cap:g} s), {len(seeds)} seeds; "
-        f"OMPL RRTConnect alone: {len(ompl_seeds)} seeds, capped at {ompl_cap:g} s (a cap is a "
+        f"OMPL RRTConnect alone: {len(seeds)} seeds (taking turns with pfik, seed by seed), "
+        f"capped at {ompl_cap:g} s (a cap is a "
         "failure at the cap; medians include failures at the time they took).",
         "time_ratio = pfik median / OMPL median (below 1: pfik faster). Times are CPU "
         "seconds of the process (time.process_time), OMPL's C++ included.",

@@ -23,11 +23,12 @@ with the same shapely check (``tests/independent_checker.py``, which shares no
 code with ``pfik.collision``). The budgets are the thread's CPU time, for
 every solver alike: the machine is shared, and wall-clock time there measures
 the other jobs as much as the solver. For the same reason the solvers take
-turns target by target, and each runs twice on each target with the same
-randomness (the same seed for pfik, the same restarts for the peers); the
-faster run counts. The two runs are a whole pass over the targets apart: a
-slow spell of the shared machine lasts longer than one solve, and two runs
-back to back fell in the same spell.
+turns target by target, and each runs twice on each target (five times in
+the narrow slots, whose passes are short) with the same randomness (the same
+seed for pfik, the same restarts for the peers); the fastest run counts. The
+runs are a whole pass over the targets apart: a slow spell of the shared
+machine lasts longer than one solve, and runs back to back fell in the same
+spell.
 
 Targets of issue 4, free space, tolerance 1e-5: success >= 99.9 %, median
 <= 0.25 ms (3 links) and <= 1 ms (10 links); cluttered: higher success than
@@ -73,7 +74,11 @@ CHAINS = {"3 links": [1.0, 0.8, 0.6], "10 links": [0.3] * 10}
 BUDGETS_MS = (2.0, 10.0, 50.0)
 CLOCK = time.thread_time  # the cluttered budgets: this thread's CPU time (module docstring)
 SLOT_BUDGET_MS = 5.0  # narrow slots: CPU budget per target
-REPEATS = 2  # cluttered, slots: passes per solver and target, same randomness; the fastest counts
+REPEATS = 2  # cluttered: passes per solver and target, same randomness; the fastest counts
+#: Narrow slots: passes over every case and seed. A whole pass there takes about 1-2 s,
+#: shorter than the shared machine's slow spells (1.3-1.8x, several seconds each, seen
+#: in a 90 s trace of a fixed numpy workload): with two passes both often fell in one.
+SLOT_REPEATS = 5
 TARGETS = {  # issue 4, free space, tolerance 1e-5
     "3 links": ">= 99.9 %, median <= 0.25 ms",
     "10 links": ">= 99.9 %, median <= 1 ms",
@@ -496,10 +501,12 @@ def slots(table: Table, seeds: int) -> None:
         # Each solver's runs of target (case j, seed i) at j * seeds + i.
         outs: dict[str, list[list[tuple[float, bool, int]]]] = {
             k: [[] for _ in range(len(cases) * seeds)] for k in case_runs[0]}
-        for _ in range(REPEATS):  # passes over every case and seed (module docstring)
+        for rep in range(SLOT_REPEATS):  # passes over every case and seed (module docstring)
             for j, runs in enumerate(case_runs):
                 for i in range(seeds):
                     for key, run in runs.items():
+                        if rep >= REPEATS and key.endswith('"paper"'):
+                            continue  # untimed against a target, and 50x slower a solve
                         outs[key][j * seeds + i].append(run(i))
         for key, runs_of in outs.items():
             for out in runs_of:  # the fastest pass counts
@@ -604,9 +611,10 @@ def main(quick: bool = False, parts: tuple[str, ...] = PARTS) -> None:
         "iterations at most: it shows what the random walk alone does from the zero pose",
         "narrow slots: 16 slot cases of _narrow_slots.py (oracle free fraction in the "
         "free_fraction_range column), 20 seeds each, straight start, tolerance 1e-3, "
-        f"5 ms of the thread's CPU per target (the fastest of {REPEATS} passes over all the "
-        "cases and seeds); pfik's solves may run 500 iterations, the time to "
-        "a free answer counts; colliding = answers the shapely referee finds in collision; "
+        f"5 ms of the thread's CPU per target (the fastest of {SLOT_REPEATS} passes over all the "
+        f"cases and seeds; {REPEATS} for the paper's filter); pfik's solves may run 500 "
+        "iterations, the time to a free answer counts; "
+        "colliding = answers the shapely referee finds in collision; "
         "rtb ik_LM restarts from uniformly random poses and is re-checked by the same referee; "
         "the cases of cases() lie in 1.1-9.9 % (15 of 16 above 4 %), so a second set, "
         "cases(spread=True), has four cases in each of four bins from 0.5 % to 10 % (pfik and "
