@@ -643,6 +643,38 @@ def test_swept_check_is_conservative_against_dense_sampling(scene, seed, long):
         assert d <= 4 * checker.contact_distance
 
 
+@settings(max_examples=40)
+@given(scene=scenes(), seed=st.integers(0, 2**32 - 1))
+def test_swept_self_step_shortcut_changes_no_answer(scene, seed):
+    """The swept test's cheap certificate for link pairs (centre distance less
+    pair_reach) gives the same answers as the exact segment distance alone.
+
+    With ``pair_reach`` infinite the certificate never holds, so every step
+    takes the exact path.
+    """
+    import dataclasses
+
+    from pfik.collision.swept import advance
+
+    chain, obstacles = scene
+    checker = CollisionChecker(chain, obstacles, self_collision=True)
+    model = checker.link_model
+    exact = dataclasses.replace(model, pair_reach=np.full(model.pair_reach.shape, np.inf))
+    rng = np.random.default_rng(seed)
+    poses = chain.sample(60, rng=rng)
+    poses = poses[checker.is_free(poses)]
+    if len(poses) < 2:
+        event("no free start")
+        return
+    for a, b in zip(poses[:-1][:8], poses[1:][:8]):
+        for end in (b, a + rng.uniform(-0.4, 0.4, chain.n_links)):
+            fast, slow = advance(model, a, end), advance(exact, a, end)
+            assert (fast.free, fast.fraction, fast.reason, fast.iterations, fast.contact) == (
+                slow.free, slow.fraction, slow.reason, slow.iterations, slow.contact)
+            assert np.array_equal(fast.configuration, slow.configuration)
+    event("link pairs" if model.pairs.size else "no link pairs")
+
+
 def test_segment_distance_known_values():
     p0, p1 = np.array([0.0, 0.0]), np.array([2.0, 0.0])
     assert segment_distance(p0, p1, np.array([1.0, 1.0]), np.array([1.0, 3.0])) == 1.0

@@ -156,20 +156,27 @@ class _Motion:
         self.boxes = model.link_boxes() if boxes is None else boxes
         self.request = fcl.DistanceRequest(enable_nearest_points=True)
         self.a, self.delta = a, b - a
-        self.rate = np.cumsum(self.delta)  # heading rates, radians per unit s
+        self.rate = rate = np.cumsum(self.delta)  # heading rates, radians per unit s
         lengths = model.lengths
+        n = lengths.size
         # Farthest point of each grown link box from its joint.
         self.radius = lengths + model.eps + model.hw
-        before = np.concatenate(([0.0], np.cumsum(lengths * np.abs(self.rate))[:-1]))
-        self.speed = before + np.abs(self.rate) * self.radius
-        before2 = np.concatenate(([0.0], np.cumsum(lengths * self.rate**2)[:-1]))
-        self.accel = before2 + self.rate**2 * self.radius
+        # Joint i moves with the links before it: partial sums from 0 (the
+        # same sums as a cumsum of all n shifted by one, written in place).
+        speed_rate, accel_rate = np.abs(rate), rate**2
+        before = np.zeros(n)
+        np.cumsum((lengths * speed_rate)[:-1], out=before[1:])
+        self.speed = before + speed_rate * self.radius
+        before2 = np.zeros(n)
+        np.cumsum((lengths * accel_rate)[:-1], out=before2[1:])
+        self.accel = before2 + accel_rate * self.radius
         self.moving = self.speed > 0
-        self.any_moving = bool(self.moving.any())
+        # (np.count_nonzero: a fraction of the cost of .any() on a few flags)
+        self.any_moving = bool(np.count_nonzero(self.moving))
         if model.pairs.size:
             self.pair_closing = self.speed[model.pairs[:, 0]] + self.speed[model.pairs[:, 1]]
             self.pair_moving = self.pair_closing > 0
-            self.any_pair_moving = bool(self.pair_moving.any())
+            self.any_pair_moving = bool(np.count_nonzero(self.pair_moving))
         self._cache: dict[tuple[float, bool], tuple[FloatArray, FloatArray]] = {}
         self._poses: tuple[float, LinkPoses, Kinematics] | None = None
 
@@ -206,7 +213,9 @@ class _Motion:
             (np.zeros((1, 2)), np.cumsum(w * (lengths * self.rate)[:, None], axis=0)[:-1])
         )
         pad, half = (m.eps, m.hw) if grown else (0.0, m.width / 2)
-        along = np.stack((-pad + 0 * lengths, lengths + pad, lengths + pad, -pad + 0 * lengths), axis=1)
+        along = np.empty((lengths.size, 4))  # corners 0 and 3 at the back, 1 and 2 at the front
+        along[:, 0] = along[:, 3] = -pad
+        along[:, 1] = along[:, 2] = lengths + pad
         across = np.array([-half, -half, half, half])
         pos = joints[:, None] + along[..., None] * u[:, None] + across[None, :, None] * w[:, None]
         # A point at (along, across) in link i's frame turns with heading rate Phi_i.
@@ -300,9 +309,8 @@ def _bounds_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool
     # (x - ex is the box's first side; b[2] - x - ex is (b[2] - x) - ex, not its third.)
     box_gap = np.minimum(np.minimum(q.box[0, :, 0] - b[0], q.box[0, :, 1] - b[1]),
                          np.minimum(b[2] - x - ex, b[3] - y - ey))
-    with np.errstate(divide="ignore"):
-        first = np.where(moving, box_gap / motion.speed, np.inf)
-    if (box_gap > m.eps).all() and first.min() >= 1.0 - s:
+    first = np.divide(box_gap, motion.speed, out=np.full(box_gap.shape, np.inf), where=moving)
+    if np.count_nonzero(box_gap > m.eps) == box_gap.size and first.min() >= 1.0 - s:
         link = int(np.argmin(first))
         return float(first[link]), Contact(link, "bounds"), False
     pos, vel = motion.corners(s, grown=False)
@@ -329,6 +337,18 @@ def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
     i, k = m.pairs[:, 0], m.pairs[:, 1]
     closing, moving = motion.pair_closing, motion.pair_moving
     q = motion.poses(s)
+    # Cheap first: a link's segment lies within half its length of its centre,
+    # so the pair's distance below is at least the centres' distance less
+    # pair_reach. When that already certifies the rest of the motion, so
+    # would the exact distance, and the advance ends free whichever step is
+    # returned (both are at least 1 - s): the answer is the same.
+    c = q.centre[0]
+    low = np.abs(c[k] - c[i]) - m.pair_reach
+    # (np.divide's where=: the pairs at rest stay inf, with no warning to silence.)
+    low_step = np.divide(low, closing, out=np.full(low.shape, np.inf), where=moving)
+    if np.count_nonzero(low > m.eps) == low.size and low_step.min() >= 1.0 - s:
+        j = int(np.argmin(low_step))
+        return float(low_step[j]), Contact(int(i[j]), "self", int(k[j])), False
     # (re, im) pairs of the complex arrays: what np.stack of their parts makes.
     half = q.heading[0].view(np.float64).reshape(-1, 2) * m.half_length[:, None]
     centre = q.centre[0].view(np.float64).reshape(-1, 2)
