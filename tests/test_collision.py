@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -14,6 +15,7 @@ from shapely.geometry import LineString, Polygon, box
 from pfik import Chain, load_scene
 from pfik.collision import CollisionChecker, Contact, convex_pieces, minkowski, segment_distance
 from pfik.collision._geometry import is_convex
+from pfik.collision.swept import advance
 from pfik.scene import link_geometries
 
 L_SHAPE = [(0, 0), (4, 0), (4, 1), (1, 1), (1, 4), (0, 4)]
@@ -610,6 +612,16 @@ def test_path_is_free():
     )
 
 
+def _free_poses(checker: CollisionChecker, count: int, rng: np.random.Generator):
+    """The free poses among ``count`` random ones, or None (a hypothesis event) below two."""
+    poses = checker.chain.sample(count, rng=rng)
+    poses = poses[checker.is_free(poses)]
+    if len(poses) < 2:
+        event("no free start")
+        return None
+    return poses
+
+
 @settings(max_examples=40)
 @given(scene=scenes(), seed=st.integers(0, 2**32 - 1), long=st.booleans())
 def test_swept_check_is_conservative_against_dense_sampling(scene, seed, long):
@@ -617,10 +629,8 @@ def test_swept_check_is_conservative_against_dense_sampling(scene, seed, long):
     chain, obstacles = scene
     checker = CollisionChecker(chain, obstacles, self_collision=False)
     rng = np.random.default_rng(seed)
-    free = chain.sample(200, rng=rng)
-    free = free[checker.is_free(free)]
-    if len(free) < 2:
-        event("no free start")
+    free = _free_poses(checker, 200, rng)
+    if free is None:
         return
     a = free[0]
     # Short motions (mostly free) and long sweeps to another free pose (often blocked).
@@ -652,19 +662,13 @@ def test_swept_self_step_shortcut_changes_no_answer(scene, seed):
     With ``pair_reach`` infinite the certificate never holds, so every step
     takes the exact path.
     """
-    import dataclasses
-
-    from pfik.collision.swept import advance
-
     chain, obstacles = scene
     checker = CollisionChecker(chain, obstacles, self_collision=True)
     model = checker.link_model
     exact = dataclasses.replace(model, pair_reach=np.full(model.pair_reach.shape, np.inf))
     rng = np.random.default_rng(seed)
-    poses = chain.sample(60, rng=rng)
-    poses = poses[checker.is_free(poses)]
-    if len(poses) < 2:
-        event("no free start")
+    poses = _free_poses(checker, 60, rng)
+    if poses is None:
         return
     for a, b in zip(poses[:-1][:8], poses[1:][:8]):
         for end in (b, a + rng.uniform(-0.4, 0.4, chain.n_links)):
