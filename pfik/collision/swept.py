@@ -39,7 +39,10 @@ the check asks how far the motion can go before anything *could* touch:
   steps.
 * **the border of B** -- the same corner-and-line bound, with the four walls.
 * **other links** (non-adjacent) -- both bounds, with the segment distance
-  and the line through the closest points of the two links.
+  and the line through the closest points of the two links. A cheaper lower
+  bound comes first: the distance between the links' centres less their half
+  lengths. Where it already certifies the rest of the motion, the segment
+  distance is not computed; the answer is the same.
 
 The largest step all constraints allow is taken, and the check ends when the
 steps pass ``s = 1`` (free) or when a clearance falls to a few contact bands
