@@ -79,6 +79,7 @@ REPEATS = 2  # cluttered: passes per solver and target, same randomness; the fas
 #: shorter than the shared machine's slow spells (1.3-1.8x, several seconds each, seen
 #: in a 90 s trace of a fixed numpy workload): with two passes both often fell in one.
 SLOT_REPEATS = 5
+PAPER = 'pfik method="paper"'  # the paper's filter's label in the tables
 TARGETS = {  # issue 4, free space, tolerance 1e-5
     "3 links": ">= 99.9 %, median <= 0.25 ms",
     "10 links": ">= 99.9 %, median <= 1 ms",
@@ -221,7 +222,7 @@ def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> No
     for tol in (1e-5, 1e-3):
         base = dict(scene="free", chain=name, tolerance=tol)
         filters = {"pfik": ParticleFilterIK(chain),
-                   'pfik method="paper"': ParticleFilterIK.from_preset("paper", chain)}
+                   PAPER: ParticleFilterIK.from_preset("paper", chain)}
         keys = [*filters, *others]
         times: dict[str, list[float]] = {k: [] for k in keys}
         cpu: dict[str, list[float]] = {k: [] for k in keys}
@@ -230,7 +231,7 @@ def free_space(table: Table, name: str, chain: Chain, n: int, n_slow: int) -> No
         iterations: dict[str, list[int]] = {k: [] for k in filters}
         for i, t in enumerate(targets):
             for key in keys:
-                if key in ('pfik method="paper"', "ikpy") and i >= n_slow:
+                if key in (PAPER, "ikpy") and i >= n_slow:
                     continue  # slow: the first n_slow targets
                 c0, t0 = time.thread_time(), time.perf_counter()
                 if key in filters:
@@ -487,7 +488,7 @@ def slots(table: Table, seeds: int) -> None:
                     hit = bool(res.success and referee.in_collision(res.configuration[None])[0])
                     return (dt if res.success and not hit else np.inf), hit, res.iterations
 
-                runs["pfik" if method == "pfik" else 'pfik method="paper"'] = run
+                runs["pfik" if method == "pfik" else PAPER] = run
             if rtb is not None:
                 restart = _with_restarts(rtb, chain, zero, 1e-3, budget, referee)
 
@@ -505,8 +506,8 @@ def slots(table: Table, seeds: int) -> None:
             for j, runs in enumerate(case_runs):
                 for i in range(seeds):
                     for key, run in runs.items():
-                        if rep >= REPEATS and key.endswith('"paper"'):
-                            continue  # untimed against a target, and 50x slower a solve
+                        if rep >= REPEATS and key == PAPER:
+                            continue  # untimed against a target, and ~200x slower a solve
                         outs[key][j * seeds + i].append(run(i))
         for key, runs_of in outs.items():
             for out in runs_of:  # the fastest pass counts
