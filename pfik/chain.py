@@ -15,16 +15,18 @@ Lengths, positions and thickness are in scene units.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pfik._random import as_generator
 from pfik._validate import as_finite_array, as_number
 
 __all__ = ["COLLINEAR", "Chain", "Kinematics", "collinear", "collinear_one", "forward_kinematics",
-           "wrap_angles"]
+           "joints_one", "wrap_angles"]
 
 FloatArray = NDArray[np.float64]
 
@@ -126,6 +128,28 @@ def forward_kinematics(
     if base:
         joints[..., 1:] += base
     return Kinematics(phi, heading, joints)
+
+
+def joints_one(theta: Sequence[float], lengths: Sequence[float], base: complex = 0j) -> list[complex]:
+    """The joints ``x_0 .. x_n`` of one configuration, in Python scalars.
+
+    :func:`forward_kinematics` for a single pose (angles in radians, lengths
+    in scene units), for loops that step one pose at a time, where numpy's
+    fixed cost per call is most of the work. The same sums in the same order,
+    with the headings from :func:`math.cos` and :func:`math.sin`; tests check
+    the two kernels agree.
+
+    >>> points = joints_one([0.0, math.pi / 2], [1.0, 2.0], 1j)
+    >>> [complex(round(p.real, 12), round(p.imag, 12)) for p in points]
+    [1j, (1+1j), (1+3j)]
+    """
+    out = [base]
+    phi, x = 0.0, 0j
+    for t, length in zip(theta, lengths, strict=True):
+        phi += t
+        x += length * complex(math.cos(phi), math.sin(phi))
+        out.append(x + base if base else x)
+    return out
 
 
 #: Links whose directions differ by at most this sine lie on one line (:func:`collinear`).
@@ -394,13 +418,13 @@ class Chain:
 
         Shape ``(*size, n)``; ``rng`` is a seed or a ``numpy.random.Generator``.
         """
-        from pfik._random import as_generator
-
         gen = as_generator(rng)
-        size = (size,) if isinstance(size, int) else tuple(size)
-        lo, hi = (
-            (np.full(self.n_links, -np.pi), np.full(self.n_links, np.pi))
-            if self.limits is None
-            else (self.limits[:, 0], self.limits[:, 1])
-        )
-        return gen.uniform(lo, hi, size=(*size, self.n_links))
+        shape = ((size,) if isinstance(size, int) else tuple(size)) + (self.n_links,)
+        if self.limits is None:
+            return gen.uniform(-np.pi, np.pi, size=shape)
+        # Generator.uniform's own formula, low + (high - low) * random(): the
+        # same numbers from the same draws. Given arrays of bounds, uniform
+        # took 17 us for 12 poses of 3 links, this 5 us (scalar bounds, above:
+        # 3 us); the filter's mutations sample every few iterations.
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        return lo + (hi - lo) * gen.random(shape)

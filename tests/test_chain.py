@@ -179,6 +179,19 @@ def test_kernel_agrees_with_a_link_by_link_loop(ls, data):
         np.testing.assert_allclose(kin.offsets()[row], point - kin.joints[row, :-1], atol=1e-9)
 
 
+@given(lengths, st.data())
+def test_the_scalar_twin_gives_the_kernels_joints_bit_for_bit(ls, data):
+    """pfik.chain.joints_one (one pose, Python scalars) against forward_kinematics."""
+    from pfik.chain import forward_kinematics as kernel
+    from pfik.chain import joints_one
+
+    n = len(ls)
+    theta = data.draw(arrays(np.float64, (n,), elements=angles))
+    base = data.draw(st.sampled_from([0j, complex(data.draw(angles), data.draw(angles))]))
+    expected = kernel(theta, np.array(ls), base).joints
+    np.testing.assert_array_equal(np.array(joints_one(theta.tolist(), ls, base)), expected)
+
+
 def test_chain_and_checker_place_links_with_the_same_kernel():
     """The checker's link midpoints (working frame) map back onto Chain's joints."""
     from pfik.collision import CollisionChecker

@@ -9,12 +9,14 @@ import pfik
 from pfik import passages
 from pfik.collision import CollisionChecker
 from pfik.ik import ParticleFilterIK
+from pfik.ik.cloud import project
 from pfik.ik.proposals import view_of
 from pfik.ik.proposals.dls import dls_steps
 from pfik.planning import prepare
 from pfik.planning.rehearsal import (
     DAMPING,
     RehearsedOrder,
+    _Arm,
     _least_squares_step,
     rehearse,
     rehearsed_order,
@@ -118,12 +120,20 @@ def test_one_followable_path_is_not_rehearsed():
 
 
 def test_the_rehearsal_step_is_the_filters_damped_least_squares_step():
-    # The rehearsal solves dls_steps' 2 x 2 system in scalars, for speed: the same step.
-    arm = pfik.Chain([1.0, 0.8, 0.6, 0.4])
-    spec = ParticleFilterIK(arm).spec
+    # The rehearsal takes dls_steps' step (no swing) in Python scalars, for
+    # speed, then wraps and clips as project does: the same pose.
+    free = pfik.Chain([1.0, 0.8, 0.6, 0.4])
+    limited = pfik.Chain([1.0, 0.8, 0.6, 0.4], limits=[(-3.0, 3.0), (-1.0, 1.0), (-2.0, 0.5), (0.0, 2.0)])
     rng = np.random.default_rng(7)
-    for theta, aim in zip(arm.sample(50, rng=rng), rng.uniform(-1.5, 1.5, (50, 2)), strict=True):
-        q = theta[None]
-        view = view_of(q, arm.kinematics(q), spec.base, complex(*aim), spec.reach)
-        theirs, _ = dls_steps(view, np.arange(1), np.zeros(1), (DAMPING, DAMPING), False)
-        assert np.allclose(_least_squares_step(q, aim, spec), theirs, rtol=1e-9, atol=1e-12)
+    for arm in (free, limited):
+        spec = ParticleFilterIK(arm).spec
+        for theta, aim in zip(arm.sample(50, rng=rng), rng.uniform(-1.5, 1.5, (50, 2)), strict=True):
+            q = theta[None]
+            view = view_of(q, arm.kinematics(q), spec.base, complex(*aim), spec.reach)
+            theirs, _ = dls_steps(view, np.arange(1), np.zeros(1), (DAMPING, DAMPING), False)
+            mine = np.array(_least_squares_step(theta.tolist(), complex(*aim), _Arm.of(spec)))
+            ref = project(q + theirs, spec)[0]
+            turn = np.angle(np.exp(1j * (mine - ref)))  # (a wrap may land either side of -pi)
+            assert np.allclose(turn, 0.0, atol=1e-9)
+            if arm.limits is not None:
+                assert np.all((mine >= arm.limits[:, 0]) & (mine <= arm.limits[:, 1]))

@@ -152,6 +152,8 @@ class Cloud(NamedTuple):
         Random-walk width each particle used in the last predict (0 for others).
     start : (G, n) ndarray
         The start configuration ``R_0`` of each cloud, radians.
+    start_end_effector : (G,) complex ndarray
+        Where the start puts the end-effector, ``x + iy`` (scene units).
     start_pending : (G,) ndarray of bool
         The start waits to be checked with the next batch of particles.
     best : (G, n) ndarray
@@ -187,6 +189,7 @@ class Cloud(NamedTuple):
     guided: BoolArray
     step_sigma: FloatArray
     start: FloatArray
+    start_end_effector: NDArray[np.complex128]
     start_pending: BoolArray
     best: FloatArray
     has_best: BoolArray
@@ -225,7 +228,8 @@ def project(theta: FloatArray, spec: FilterSpec) -> FloatArray:
     theta %= 2.0 * np.pi
     theta -= np.pi
     if spec.limits is not None:
-        np.clip(theta, spec.limits[:, 0], spec.limits[:, 1], out=theta)
+        # (np.clip's answer for angles, without its Python wrapper's cost)
+        np.minimum(np.maximum(theta, spec.limits[:, 0], out=theta), spec.limits[:, 1], out=theta)
     return theta
 
 

@@ -58,7 +58,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from pfik.chain import collinear, collinear_one, forward_kinematics
+from pfik.chain import collinear, collinear_one, forward_kinematics, joints_one
 from pfik.ik.cloud import FilterSpec, FloatArray, project
 from pfik.ik.feasibility import Feasibility
 from pfik.ik.proposals import view_of
@@ -345,23 +345,23 @@ def fold_start(
     joint, elbow, cols = _plan(m)
     k = joint.size
     lengths, base = spec.chain.lengths, spec.base
-    joints = forward_kinematics(start, lengths, base).joints
     reach = max(far * spec.reach, tolerance)
     dist = None
     if g == 1:  # one solve: Python scalars for the fold's few numbers
         aim = complex(target[0, 0], target[0, 1])
-        points = joints[0].tolist()
+        points = joints_one(start[0].tolist(), lengths.tolist(), base)  # (the kernel's bits)
         gap = abs(aim - points[-1])
         if not (gap > reach or (gap > tolerance and collinear_one(points))):
             return _none(g, m)
         aims = np.array([aim])
         one = _fold_one(start, points, aim, base, joint, cols)
         if one is None:
-            cand, ok = _fold_many(start, joints, aims, base, joint, elbow, cols)
+            cand, ok = _fold_many(start, np.array([points]), aims, base, joint, elbow, cols)
         else:
             cand, ok, dist = one
         far_clouds = None
     else:
+        joints = forward_kinematics(start, lengths, base).joints
         aims = target[:, 0] + 1j * target[:, 1]
         gap = np.abs(aims - joints[:, -1])
         far_clouds = (gap > reach) | ((gap > tolerance) & collinear(joints))

@@ -203,22 +203,29 @@ class Feasibility:
         if self.checker is None:
             return ok, pending.copy()
         first = ok & (errors <= tolerance)
-        done = np.zeros(ok.shape[0], dtype=bool)
+        start_free = np.zeros(pending.shape, dtype=bool)
         if np.count_nonzero(first):
             idx = np.nonzero(first)
             free = ~self.collides(theta[idx])
             ok[idx] = free
+            done = np.zeros(ok.shape[0], dtype=bool)
             done[idx[0][free]] = True
-        rest = ok & ~first & ~done[:, None]
-        ok[done] &= first[done]  # unchecked in the clouds that are done
-        starts = pending & ~done
+            if np.count_nonzero(done):
+                rest = ok & ~first & ~done[:, None]
+                ok[done] &= first[done]  # unchecked in the clouds that are done
+                starts = pending & ~done
+            else:
+                rest, starts = ok & ~first, pending
+        else:  # nothing within tolerance (most iterations): every feasible-so-far particle
+            rest, starts = ok, pending
         idx = np.nonzero(rest)
-        k = int(starts.sum())
-        start_free = np.zeros_like(pending)
-        if idx[0].size or k:
+        k = np.count_nonzero(starts)
+        if k:
             hit = self.collides(np.concatenate((start[starts], theta[idx])))
             start_free[starts] = ~hit[:k]
             ok[idx] = ~hit[k:]
+        elif idx[0].size:
+            ok[idx] = ~self.collides(theta[idx])
         return ok, start_free
 
     def unreachable_reason(self, target: FloatArray, tolerance: float) -> str:

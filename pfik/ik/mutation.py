@@ -1,8 +1,9 @@
 """The two moves of the mutation stage on one cloud of many (:func:`pfik.ik.stages.mutate`).
 
-Both work on ``c``, a dict of copies of the cloud's arrays that
-:func:`~pfik.ik.stages.mutate` hands over and then makes the new cloud from,
-and on cloud ``k`` of them only; they draw from ``rng`` in a fixed order.
+Both work on ``c``, a dict of copies of the cloud's arrays (by field name,
+each copied when first asked for) that :func:`~pfik.ik.stages.mutate` hands
+over and then makes the new cloud from, and on cloud ``k`` of them only; they
+draw from ``rng`` in a fixed order.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ def replace_zero_weights(c: dict[str, Any], k: int, zero: NDArray[np.bool_], clo
     Returns how many particles were replaced.
     """
     n, m = cloud.particles.shape[1:]
-    count = int(zero.sum())
+    count = np.count_nonzero(zero)
     noise = rng.standard_normal((count, m))
     if count == n:
         c["failures"][k] += 1
@@ -41,7 +42,8 @@ def replace_zero_weights(c: dict[str, Any], k: int, zero: NDArray[np.bool_], clo
         c["errors"][k] = np.nan
         c["feasible"][k] = True
         return n
-    c["failures"][k] = 0
+    if cloud.failures[k]:
+        c["failures"][k] = 0
     w = cloud.weights[k]
     heavy = np.argsort(-w, kind="stable")[: n - count]
     parents = heavy[np.arange(count) % heavy.size]

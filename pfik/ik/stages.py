@@ -69,6 +69,8 @@ BoolArray = NDArray[np.bool_]
 
 def _points(target: FloatArray) -> NDArray[np.complex128]:
     """Targets ``(G, 2)`` as complex numbers ``(G,)``."""
+    if target.dtype == np.float64 and target.flags.c_contiguous:
+        return target.view(np.complex128)[:, 0]  # (x, y) pairs are x + iy already: no copy
     return target[:, 0] + 1j * target[:, 1]
 
 
@@ -116,8 +118,9 @@ def initialise(
         start_kin = Kinematics(kin.phi[:, 0], kin.heading[:, 0], kin.joints[:, 0])  # row 0
     else:
         start_kin = _fk(start, spec)
-    state = Cloud(particles=cloud, kinematics=kin, start=start, **spec.fresh_arrays(g))
     ee0 = start_kin.end_effector
+    state = Cloud(particles=cloud, kinematics=kin, start=start, start_end_effector=ee0,
+                  **spec.fresh_arrays(g))
     passes = all_true(g) if feasibility.free_space else feasibility.cheap(start, start_kin)
     if target is None:
         return state._replace(start_pending=passes)
@@ -238,15 +241,19 @@ def weights(
         cloud = cloud._replace(start_pending=np.zeros_like(pending))
     if np.count_nonzero(start_free):
         # A pending start passed the limits and B already (initialise).
-        ee0 = _fk(cloud.start[start_free], spec).end_effector
+        ee0 = cloud.start_end_effector[start_free]
         cloud = set_best(cloud, start_free, cloud.start[start_free], ee0,
                           np.abs(ee0 - tc[start_free]), np.zeros(ee0.size))
-    if ok is None and len(err) == 1:
-        # One solve in free space (the planner's inner loop): the same
-        # arithmetic, with Python scalars for the per-cloud values.
-        feasible, cand = spec.fresh_arrays(1)["feasible"], err
-        smallest = float(err.min())
-        some, every = ONE_TRUE, True
+    if len(err) == 1:
+        # One solve (the planner's inner loop): the same arithmetic, with
+        # Python scalars for the cloud's values.
+        if ok is None:
+            feasible, cand = spec.fresh_arrays(1)["feasible"], err
+        else:
+            feasible, cand = ok, np.where(ok, err, np.inf)
+        smallest = float(cand.min())
+        every = smallest < np.inf  # a feasible particle
+        some = ONE_TRUE if every else spec.fresh_arrays(1)["blocked"]  # (all False)
         scale: float | FloatArray = -0.5 / max(smallest * smallest, spec.s2_floor)
     else:
         if ok is None:
@@ -357,15 +364,26 @@ def mutate(cloud: Cloud, spec: FilterSpec, rng: np.random.Generator) -> Cloud:
     todo = ((counts > 0) | stuck).nonzero()[0]
     if todo.size == 0:
         return cloud._replace(mutated=np.zeros_like(counts))
-    c = {name: getattr(cloud, name).copy() for name in (
-        "particles", "weights", "errors", "feasible", "failures", "stall", "blocked", "respreads")}
-    mutated = np.zeros_like(counts)
+    c = _Copies(cloud)
+    mutated = np.zeros(counts.shape, dtype=np.int64)
     for k in todo.tolist():
         if counts[k]:
             mutated[k] = replace_zero_weights(c, k, zero[k], cloud, spec, rng)
         if stuck[k]:
             mutated[k] += respread(c, k, cloud, spec, rng)
     return cloud._replace(kinematics=None, mutated=mutated, **c)
+
+
+class _Copies(dict):  # type: ignore[type-arg]
+    """Copies of a cloud's arrays, each made when a mutation first asks for it (by field name)."""
+
+    def __init__(self, cloud: Cloud) -> None:
+        super().__init__()
+        self.cloud = cloud
+
+    def __missing__(self, name: str) -> NDArray:
+        self[name] = copy = getattr(self.cloud, name).copy()
+        return copy
 
 
 # -- the answer ---------------------------------------------------------------------

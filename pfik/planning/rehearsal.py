@@ -28,14 +28,15 @@ Units: scene units, radians.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from pfik.chain import forward_kinematics
-from pfik.ik.cloud import FilterSpec, project
+from pfik.chain import joints_one
+from pfik.ik.cloud import FilterSpec
 from pfik.ik.direct import fold_start
 from pfik.ik.feasibility import Feasibility
 from pfik.planning.prepare import Candidate
@@ -43,7 +44,7 @@ from pfik.planning.result import timer
 
 __all__ = ["DAMPING", "STEPS", "RehearsedOrder", "rehearse", "rehearsed_order"]
 
-FloatArray = NDArray[np.float64]
+_TWO_PI = 2.0 * math.pi
 
 #: Damped least-squares steps per target (the targets are ``spacing`` apart,
 #: so two already land within a small fraction of it).
@@ -79,6 +80,8 @@ def rehearse(spec: FilterSpec, initial: ArrayLike, targets: ArrayLike, checker: 
     theta = np.array(initial, dtype=float).reshape(1, chain.n_links)
     aims = np.asarray(targets, dtype=float)
     poses = np.empty((len(aims), chain.n_links))
+    arm = _Arm.of(spec)
+    q: list[float] | None = None  # the pose, in Python scalars once the steps begin
     for k, aim in enumerate(aims):
         if k == 0:  # from the start, which may be straight or far from its target: fold
             fold = fold_start(spec, Feasibility(chain), theta, aim[None],
@@ -87,34 +90,64 @@ def rehearse(spec: FilterSpec, initial: ArrayLike, targets: ArrayLike, checker: 
                 theta = fold.theta.copy()
                 poses[k] = theta[0]
                 continue
+        if q is None:
+            q = theta[0].tolist()
+        goal = complex(aim[0], aim[1])
         for _ in range(STEPS):
-            theta = project(theta + _least_squares_step(theta, aim, spec), spec)
-        poses[k] = theta[0]
+            q = _least_squares_step(q, goal, arm)
+        poses[k] = q
     hit = np.asarray(checker.in_collision(poses), dtype=bool)
     return int(hit.argmax()) if hit.any() else len(aims)
 
 
-def _least_squares_step(theta: FloatArray, aim: FloatArray, spec: FilterSpec) -> FloatArray:
-    """One damped least-squares step ``(1, n)`` of pose ``theta`` ``(1, n)`` towards ``aim``.
+class _Arm(NamedTuple):
+    """What a rehearsal step needs of the chain, as Python scalars."""
+
+    lengths: list[float]
+    base: complex
+    floor: float  # keeps the 2 x 2 system invertible on the target (scene units squared)
+    limits: list[tuple[float, float]] | None
+
+    @classmethod
+    def of(cls, spec: FilterSpec) -> _Arm:
+        limits = None if spec.limits is None else [(lo, hi) for lo, hi in spec.limits.tolist()]
+        return cls(spec.chain.lengths.tolist(), spec.base, 1e-18 * spec.reach**2, limits)
+
+
+def _least_squares_step(q: list[float], aim: complex, arm: _Arm) -> list[float]:
+    """Pose ``q`` (radians) after one damped least-squares step towards ``aim`` (``x + iy``).
 
     ``J^T (J J^T + lambda^2 I)^-1 e`` with ``lambda^2 = DAMPING |e|^2`` (the
     Jacobian's columns are ``i (x_n - x_j)``, :meth:`pfik.chain.Kinematics.offsets`):
     the step of :func:`pfik.ik.proposals.dls.dls_steps` (no swing) for one pose,
-    with the 2 x 2 system solved in Python scalars. Through ``view_of`` and
-    ``dls_steps`` a rehearsal took 5.5 ms instead of 2.9 ms (the 120 of
-    ``benchmarks/hard.py``'s and ``plan.py``'s scenes that have one), with the
-    same orderings; ``tests/test_rehearsal.py`` checks the two steps agree.
+    with the 2 x 2 system solved in closed form, then wrapped to ``[-pi, pi)``
+    and clipped into the joint limits as :func:`pfik.ik.cloud.project` does.
+    All in Python scalars (:func:`pfik.chain.joints_one`): through ``view_of``
+    and ``dls_steps`` a rehearsal took 5.5 ms, through numpy calls on one pose
+    3.2 ms (the 46 targets of a ``clutter4`` path), and so 0.9 ms.
+    ``tests/test_rehearsal.py`` checks the steps agree.
     """
-    kin = forward_kinematics(theta, spec.chain.lengths, spec.base)
-    r = kin.offsets()[0]
-    jx, jy = -r.imag, r.real  # i r: the end-effector's velocity per joint
-    e = complex(aim[0], aim[1]) - complex(kin.joints[0, -1])
-    # The 2 x 2 system in closed form; the floor keeps it invertible on the target.
-    lam2 = DAMPING * (e.real * e.real + e.imag * e.imag) + 1e-18 * spec.reach**2
-    a, b, c = float(jx @ jx) + lam2, float(jx @ jy), float(jy @ jy) + lam2
+    joints = joints_one(q, arm.lengths, arm.base)
+    tip = joints[-1]
+    e = aim - tip
+    lam2 = DAMPING * (e.real * e.real + e.imag * e.imag) + arm.floor
+    a = b = c = 0.0
+    cols = []
+    for x in joints[:-1]:
+        r = tip - x
+        jx, jy = -r.imag, r.real  # i r: the end-effector's velocity per joint
+        a += jx * jx
+        b += jx * jy
+        c += jy * jy
+        cols.append((jx, jy))
+    a += lam2
+    c += lam2
     det = a * c - b * b
     y0, y1 = (c * e.real - b * e.imag) / det, (a * e.imag - b * e.real) / det
-    return (jx * y0 + jy * y1)[None]
+    out = [(t + (jx * y0 + jy * y1) + math.pi) % _TWO_PI - math.pi for t, (jx, jy) in zip(q, cols)]
+    if arm.limits is not None:
+        out = [min(max(t, lo), hi) for t, (lo, hi) in zip(out, arm.limits)]
+    return out
 
 
 def rehearsed_order(candidates: Sequence[Candidate], spec: FilterSpec, initial: ArrayLike,

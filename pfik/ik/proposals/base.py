@@ -85,7 +85,8 @@ def view_of(
         err = to_target - rel
     else:
         aim = complex(target) - base
-        to_target = np.full(rel.shape, aim)
+        to_target = np.empty(rel.shape, dtype=np.complex128)
+        to_target.fill(aim)  # (np.full's Python wrapper costs more than the fill)
         err = aim - rel
     rv = r.view(np.float64)
     s1 = np.einsum("ij,ij->i", rv, rv)
