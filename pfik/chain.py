@@ -131,7 +131,7 @@ def forward_kinematics(
 
 
 def joints_one(theta: Sequence[float], lengths: Sequence[float], base: complex = 0j) -> list[complex]:
-    """The joints ``x_0 .. x_n`` of one configuration, in Python scalars.
+    """The joint positions of one configuration, base to end-effector, in Python scalars.
 
     :func:`forward_kinematics` for a single pose (angles in radians, lengths
     in scene units), for loops that step one pose at a time, where numpy's

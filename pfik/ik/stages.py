@@ -374,7 +374,7 @@ def mutate(cloud: Cloud, spec: FilterSpec, rng: np.random.Generator) -> Cloud:
     return cloud._replace(kinematics=None, mutated=mutated, **c)
 
 
-class _Copies(dict):  # type: ignore[type-arg]
+class _Copies(dict[str, NDArray]):
     """Copies of a cloud's arrays, each made when a mutation first asks for it (by field name)."""
 
     def __init__(self, cloud: Cloud) -> None:
