@@ -130,10 +130,21 @@ def _plan(m: int) -> tuple[NDArray[np.intp], FloatArray, NDArray[np.intp]]:
     return _PLAN[m]
 
 
+_NONE: dict[int, Direct] = {}
+
+
 def _none(g: int, m: int, candidates: FloatArray | None = None) -> Direct:
-    return Direct(np.zeros(g, dtype=bool), np.full((g, m), np.nan), np.full(g, complex("nan")),
-                  np.full(g, np.inf), np.empty((g, 0, m)) if candidates is None else candidates,
-                  np.full(g, -1))
+    """No answer for ``g`` starts of ``m`` joints (one solve's: shared and read-only)."""
+    if g == 1 and candidates is None and m in _NONE:
+        return _NONE[m]
+    out = Direct(np.zeros(g, dtype=bool), np.full((g, m), np.nan), np.full(g, complex("nan")),
+                 np.full(g, np.inf), np.empty((g, 0, m)) if candidates is None else candidates,
+                 np.full(g, -1))
+    if g == 1 and candidates is None:  # (most solves start near their target: made once)
+        for a in out:
+            a.setflags(write=False)
+        _NONE[m] = out
+    return out
 
 
 def _two_joints(spec: FilterSpec, start: FloatArray, aims: NDArray[np.complex128],
