@@ -122,10 +122,10 @@ def _least_squares_step(q: list[float], aim: complex, arm: _Arm) -> list[float]:
     the step of :func:`pfik.ik.proposals.dls.dls_steps` (no swing) for one pose,
     with the 2 x 2 system solved in closed form, then wrapped to ``[-pi, pi)``
     and clipped into the joint limits as :func:`pfik.ik.cloud.project` does.
-    All in Python scalars (:func:`pfik.chain.joints_one`): through ``view_of``
-    and ``dls_steps`` a rehearsal took 5.5 ms, through numpy calls on one pose
-    3.2 ms (the 46 targets of a ``clutter4`` path), and so 0.9 ms.
-    ``tests/test_rehearsal.py`` checks the steps agree.
+    All in Python scalars (:func:`pfik.chain.joints_one`), where numpy's cost
+    per call is most of the work: a rehearsal of a ``clutter4`` path (46 targets
+    on average, ``benchmarks/plan.py``) took 3.2 ms with numpy calls on one
+    pose, and takes 1.3 ms so. ``tests/test_rehearsal.py`` checks the steps agree.
     """
     joints = joints_one(q, arm.lengths, arm.base)
     tip = joints[-1]
