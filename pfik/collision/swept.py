@@ -298,6 +298,19 @@ def _obstacle_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bo
     return float(step[j]), Contact(int(links[j]), "obstacle", int(g.owner[pieces[j]])), False
 
 
+def _first_order(gap: FloatArray, rate: FloatArray, moving: NDArray[np.bool_], eps: float,
+                 s: float) -> tuple[FloatArray, int | None]:
+    """First-order steps ``gap / rate`` (``inf`` where nothing moves), and the one to take
+    when they certify the rest of the motion from ``s``: every gap above the band ``eps``
+    and every step at least ``1 - s`` (then the index of the smallest; else ``None``).
+    """
+    # (np.divide's where=: the entries at rest stay inf, with no warning to silence.)
+    step = np.divide(gap, rate, out=np.full(gap.shape, np.inf), where=moving)
+    if np.count_nonzero(gap > eps) == gap.size and step.min() >= 1.0 - s:
+        return step, int(np.argmin(step))
+    return step, None
+
+
 def _bounds_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
     """Largest safe step for the border of ``B``, its link, and whether a link is at the border."""
     m = motion.model
@@ -312,9 +325,8 @@ def _bounds_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool
     # (x - ex is the box's first side; b[2] - x - ex is (b[2] - x) - ex, not its third.)
     box_gap = np.minimum(np.minimum(q.box[0, :, 0] - b[0], q.box[0, :, 1] - b[1]),
                          np.minimum(b[2] - x - ex, b[3] - y - ey))
-    first = np.divide(box_gap, motion.speed, out=np.full(box_gap.shape, np.inf), where=moving)
-    if np.count_nonzero(box_gap > m.eps) == box_gap.size and first.min() >= 1.0 - s:
-        link = int(np.argmin(first))
+    first, link = _first_order(box_gap, motion.speed, moving, m.eps, s)
+    if link is not None:
         return float(first[link]), Contact(link, "bounds"), False
     pos, vel = motion.corners(s, grown=False)
     # Gap of every corner to each wall, and how fast it closes: (n, 4 corners, 4 walls).
@@ -346,11 +358,8 @@ def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
     # would the exact distance, and the advance ends free whichever step is
     # returned (both are at least 1 - s): the answer is the same.
     c = q.centre[0]
-    low = np.abs(c[k] - c[i]) - m.pair_reach
-    # (np.divide's where=: the pairs at rest stay inf, with no warning to silence.)
-    low_step = np.divide(low, closing, out=np.full(low.shape, np.inf), where=moving)
-    if np.count_nonzero(low > m.eps) == low.size and low_step.min() >= 1.0 - s:
-        j = int(np.argmin(low_step))
+    low_step, j = _first_order(np.abs(c[k] - c[i]) - m.pair_reach, closing, moving, m.eps, s)
+    if j is not None:
         return float(low_step[j]), Contact(int(i[j]), "self", int(k[j])), False
     # (re, im) pairs of the complex arrays: what np.stack of their parts makes.
     half = q.heading[0].view(np.float64).reshape(-1, 2) * m.half_length[:, None]
@@ -362,11 +371,9 @@ def _self_step(motion: _Motion, s: float) -> tuple[float, Contact | None, bool]:
     # Each grown box lies within hw + eps of its segment: a lower bound on
     # their distance (exact side by side, low by up to the width end to end).
     dist = seg - 2 * (m.hw + m.eps)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # First order: the two links close in at most speed_i + speed_k.
-        step = np.where(moving, dist / closing, np.inf)
-    if (dist > m.eps).all() and step.min() >= 1.0 - s:
-        j = int(np.argmin(step))  # first order suffices for the rest of the motion
+    # First order: the two links close in at most speed_i + speed_k.
+    step, j = _first_order(dist, closing, moving, m.eps, s)
+    if j is not None:  # first order suffices for the rest of the motion
         return float(step[j]), Contact(int(i[j]), "self", int(k[j])), False
     with np.errstate(divide="ignore", invalid="ignore"):
         # Second order, across the line through the closest points: every

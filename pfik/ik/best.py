@@ -15,15 +15,17 @@ from numpy.typing import NDArray
 
 from pfik.ik.cloud import Cloud, FloatArray
 
-__all__ = ["ONE_TRUE", "all_true", "remember_best", "set_best"]
+__all__ = ["ONE_FALSE", "ONE_TRUE", "all_true", "remember_best", "set_best"]
 
 _TWO_PI = 2.0 * np.pi
 BoolArray = NDArray[np.bool_]
 
-#: One solve is one cloud: its all-true flags can be one shared read-only
-#: array (the stages replace a cloud's arrays, never write into them).
+#: One solve is one cloud: its all-true (and all-false) flags can be shared read-only
+#: arrays (the stages replace a cloud's arrays, never write into them).
 ONE_TRUE = np.ones(1, dtype=bool)
 ONE_TRUE.setflags(write=False)
+ONE_FALSE = np.zeros(1, dtype=bool)
+ONE_FALSE.setflags(write=False)
 
 
 def all_true(g: int) -> BoolArray:

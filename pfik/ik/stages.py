@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pfik.chain import Kinematics, forward_kinematics
-from pfik.ik.best import ONE_TRUE, all_true, remember_best, set_best
+from pfik.ik.best import ONE_FALSE, ONE_TRUE, all_true, remember_best, set_best
 from pfik.ik.cloud import Cloud, FilterSpec, FloatArray, project, wrap_exact
 from pfik.ik.direct import fold_start
 from pfik.ik.feasibility import Feasibility
@@ -253,7 +253,7 @@ def weights(
             feasible, cand = ok, np.where(ok, err, np.inf)
         smallest = float(cand.min())
         every = smallest < np.inf  # a feasible particle
-        some = ONE_TRUE if every else spec.fresh_arrays(1)["blocked"]  # (all False)
+        some = ONE_TRUE if every else ONE_FALSE
         scale: float | FloatArray = -0.5 / max(smallest * smallest, spec.s2_floor)
     else:
         if ok is None:
