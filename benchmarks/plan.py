@@ -19,6 +19,13 @@ several seeds each:
   (:func:`pfik.freespace.shortest_path_length`), the lower bound;
 * the peak memory of one plan (tracemalloc).
 
+Each seed is timed in :data:`ROUNDS` rounds, round after round over the seeds
+with pfik and OMPL taking turns, and a seed's time is the median of its
+rounds. pfik gives the same plan every round (asserted); OMPL's random stream
+runs on, so each of its rounds grows a fresh tree to the same goal. Both
+medians then say more about the problem than about one tree or one slow
+spell of the machine.
+
 Targets (issue 6): median plan time at most OMPL RRTConnect's in the same run;
 end-effector path length at most 1.05 times the exact shortest; zero collisions
 for pfik; peak memory of one plan at most 300 MB.
@@ -50,6 +57,7 @@ from pfik.freespace import shortest_path_length, taut_path  # noqa: E402
 from pfik.planning import PlanParameters, prepare  # noqa: E402
 
 RESOLUTION = 0.0005  # radians between checked configurations of a motion
+ROUNDS = 3  # timed runs of each planner per seed; a seed's time is their median
 
 
 def _box(x0: float, y0: float, x1: float, y1: float) -> list[tuple[float, float]]:
@@ -204,6 +212,7 @@ def ompl_plan(scene: Scene, goal_q: np.ndarray, checker: CollisionChecker,
 # -- the benchmark ----------------------------------------------------------------------
 def main(quick: bool = False) -> None:
     seeds = range(3 if quick else 10)
+    rounds = 1 if quick else ROUNDS
     have_ompl = _ompl() is not None
     table = Table("plan", "Planner: pfik.plan against OMPL RRTConnect, and the exact shortest path",
                   quick=quick)
@@ -216,29 +225,47 @@ def main(quick: bool = False) -> None:
         start = scene.chain.end_effector(scene.initial)
         exact = shortest_path_length(scene.bounds, scene.obstacles, start, scene.goal.center)
         followable, n_classes = followable_shortest(scene)
-        times, reached, lengths, bad = [], 0, [], 0
-        o_times, o_ok, o_len, o_len_s, o_bad, o_bad_default = [], 0, [], [], 0, 0
-        for seed in seeds:
-            t0 = time.perf_counter()
-            result = pfik.plan(scene, rng=seed)
-            times.append(time.perf_counter() - t0)
-            reached += result.reached
-            bad += colliding_motions(independent, result.configurations)
-            if not result.reached:
-                continue
-            lengths.append(end_effector_length(scene.chain, result.configurations))
-            if have_ompl:
+        answers: dict[int, np.ndarray] = {}
+        p_times: dict[int, list[float]] = {seed: [] for seed in seeds}
+        o_times: dict[int, list[float]] = {seed: [] for seed in seeds}
+        reached, lengths, bad = 0, [], 0
+        o_runs, o_ok, o_len, o_len_s, o_bad, o_bad_default = 0, 0, [], [], 0, 0
+        # Round after round over the seeds, each planner in turn: a slow spell
+        # of the machine then falls on both and on several seeds' rounds, and
+        # each seed's time is the median of its rounds.
+        for rnd in range(rounds):
+            for seed in seeds:
+                t0 = time.perf_counter()
+                result = pfik.plan(scene, rng=seed)
+                p_times[seed].append(time.perf_counter() - t0)
+                if rnd:  # the same seed gives the same plan; only the clock differs
+                    assert np.array_equal(result.configurations, answers[seed]), (scene, seed)
+                    if not result.reached:
+                        continue
+                else:
+                    answers[seed] = result.configurations
+                    reached += result.reached
+                    bad += colliding_motions(independent, result.configurations)
+                    if not result.reached:
+                        continue
+                    lengths.append(end_effector_length(scene.chain, result.configurations))
+                if not have_ompl:
+                    continue
                 goal_q = result.configurations[-1]
                 o = ompl_plan(scene, goal_q, checker, time_limit=5.0 if quick else 10.0)
-                o_times.append(o["time"])
+                o_times[seed].append(o["time"])
+                o_runs += 1
                 if o["success"]:
                     o_ok += 1
                     o_len.append(end_effector_length(scene.chain, o["path"]))
                     o_len_s.append(end_effector_length(scene.chain, o["simplified"]))
                     o_bad += colliding_motions(independent, o["path"])
-                d = ompl_plan(scene, goal_q, checker, dense=False, time_limit=5.0)
-                if d["success"]:
-                    o_bad_default += colliding_motions(independent, d["path"])
+                if rnd == 0:
+                    d = ompl_plan(scene, goal_q, checker, dense=False, time_limit=5.0)
+                    if d["success"]:
+                        o_bad_default += colliding_motions(independent, d["path"])
+        times = [median(t) for t in p_times.values()]
+        o_seed_times = [median(t) for t in o_times.values() if t]
         _, peak = peak_memory_mb(lambda scene=scene: pfik.plan(scene, rng=0))
         ratio = median(lengths) / exact if lengths else float("nan")
         f_ratio = median(lengths) / followable if lengths else float("nan")
@@ -255,21 +282,22 @@ def main(quick: bool = False) -> None:
             followable_classes=n_classes, followable_ratio=f_ratio, pfik_collisions=bad,
             peak_mb=peak,
         )
-        if have_ompl and o_times:
-            ompl_medians.append(median(o_times))
+        if have_ompl and o_seed_times:
+            ompl_medians.append(median(o_seed_times))
             ompl_bad_total += o_bad
             ompl_default_bad_total += o_bad_default
             row.update(
-                ompl_solved=f"{o_ok}/{len(o_times)}", ompl_median_ms=median(o_times) * 1e3,
+                ompl_solved=f"{o_ok}/{o_runs}", ompl_median_ms=median(o_seed_times) * 1e3,
                 ompl_ee_length=median(o_len) if o_len else float("nan"),
                 ompl_ee_length_simplified=median(o_len_s) if o_len_s else float("nan"),
                 ompl_collisions=o_bad, ompl_default_res_collisions=o_bad_default,
-                time_ratio=median(times) / median(o_times),
+                time_ratio=median(times) / median(o_seed_times),
             )
         table.add(**row)
     table.notes.append(
         "pfik: pfik.plan(scene, rng=seed) with its defaults, wall time of the whole call "
-        "(map, roadmap, optimisation, IK stages, swept-motion checks); end-effector length "
+        "(map, roadmap, optimisation, IK stages, swept-motion checks), each seed's time the "
+        f"median of {rounds} rounds (the same plan each round); end-effector length "
         "along the returned motions; collisions = poses and motions the independent shapely "
         f"re-check (tests/independent_checker.py, <= {RESOLUTION} rad steps) finds."
     )
@@ -278,7 +306,9 @@ def main(quick: bool = False) -> None:
             "OMPL: RRTConnect in joint space (R^n, each joint within pi of start and goal) from "
             "R_0 to pfik's final configuration; states checked with pfik's fcl CollisionChecker; "
             f"motions with a batched validator at {RESOLUTION} rad; solve time only (simplifier "
-            "not included). ompl_default_res_collisions: the same planner with OMPL's default "
+            f"not included), each seed's time the median of {rounds} solves taking turns with "
+            "pfik's rounds (fresh trees: OMPL's random stream runs on); ompl_solved counts the "
+            "solves. ompl_default_res_collisions: the same planner with OMPL's default "
             "motion checking (1 % of the space extent), re-checked densely."
         )
         pairs = list(zip(pfik_medians, ompl_medians, strict=False))

@@ -77,7 +77,12 @@ __all__ = [
 ]
 
 
-__getattr__, _ = lazy_names(__name__, _LAZY)
+# The subpackages and modules the documentation names as ``pfik.<module>.<name>``:
+# reachable after a bare ``import pfik``, each loaded on first use.
+_SUBMODULES = ("collision", "experiments", "extras", "freespace", "ik", "outputs", "passages",
+               "planning", "presets", "quaternion", "trajectory", "viz")
+
+__getattr__, _ = lazy_names(__name__, _LAZY, _SUBMODULES)
 
 
 def __dir__() -> list[str]:

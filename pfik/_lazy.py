@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import importlib
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from typing import Any
 
 
-def lazy_names(package: str, where: Mapping[str, str]) -> tuple[Callable[[str], Any],
-                                                                 Callable[[], list[str]]]:
+def lazy_names(package: str, where: Mapping[str, str], submodules: Collection[str] = (),
+               ) -> tuple[Callable[[str], Any], Callable[[], list[str]]]:
     """A module ``__getattr__`` and ``__dir__`` for ``package``: ``where`` maps each name to its module.
 
     The first access imports the module and keeps the value in the package,
     so later accesses are plain attribute look-ups; ``dir()`` lists the names.
+    ``submodules`` are the package's own modules that load the same way, so
+    that ``import pfik; pfik.passages.horn(6)`` works without importing
+    ``pfik.passages`` first (as ``scipy.linalg`` does after ``import scipy``).
 
     Examples
     --------
@@ -27,6 +30,8 @@ def lazy_names(package: str, where: Mapping[str, str]) -> tuple[Callable[[str], 
             value = getattr(importlib.import_module(where[name]), name)
             setattr(sys.modules[package], name, value)
             return value
+        if name in submodules:  # importing it sets the package's attribute
+            return importlib.import_module(f"{package}.{name}")
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
 
     def __dir__() -> list[str]:

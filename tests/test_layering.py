@@ -153,3 +153,30 @@ def test_the_import_graph_sees_imports():
     assert {"pfik.planning.follow", "pfik.planning.prepare", "pfik.scene"} <= found
     assert "pfik.collision" not in found  # imported inside plan(), not at import time
     assert "pfik.collision" in _imports(path, "pfik.planning.plan", False)
+
+
+def test_every_public_module_is_reached_from_a_bare_import_of_pfik():
+    # The documentation writes pfik.passages.horn(6), pfik.planning.prepare(...):
+    # after `import pfik` alone, each loads on first use (and not before).
+    public = sorted(p.stem if p.is_file() else p.name for p in ROOT.iterdir()
+                    if not p.name.startswith("_") and (p.suffix == ".py" or (p / "__init__.py").exists()))
+    eager = {"chain", "errors", "io", "scene"}  # imported by pfik/__init__.py itself
+    lazy = [m for m in public if m not in eager | {"cli"}]
+    code = (
+        "import sys, pfik\n"
+        f"lazy = {lazy!r}\n"
+        "assert not [m for m in lazy if 'pfik.' + m in sys.modules], 'loaded too early'\n"
+        "for m in lazy:\n"
+        "    assert getattr(pfik, m) is sys.modules['pfik.' + m], m\n"
+        "try:\n"
+        "    pfik.no_such_module\n"
+        "except AttributeError as e:\n"
+        "    assert str(e) == \"module 'pfik' has no attribute 'no_such_module'\", e\n"
+        "else:\n"
+        "    raise SystemExit('no AttributeError')\n"
+        "print(pfik.passages.horn(6).name)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, env={"MPLBACKEND": "Agg", "PATH": ""})
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "horn-6"

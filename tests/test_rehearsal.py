@@ -12,8 +12,9 @@ from pfik.ik import ParticleFilterIK
 from pfik.ik.cloud import project
 from pfik.ik.proposals import view_of
 from pfik.ik.proposals.dls import dls_steps
-from pfik.planning import prepare
+from pfik.planning import prepare, rehearsal
 from pfik.planning.rehearsal import (
+    CHECK_CHUNK,
     DAMPING,
     RehearsedOrder,
     _Arm,
@@ -57,38 +58,71 @@ def test_the_order_puts_free_rehearsals_first_and_keeps_each_group_in_order(hair
     assert rehearsed_order((), spec, scene.initial, checker) == ()
 
 
-class _Counting:
-    """A checker that counts its calls (one per rehearsal)."""
+class _Asked:
+    """A checker that keeps every batch of poses it is asked about."""
 
     def __init__(self, checker):
-        self.checker, self.calls = checker, 0
+        self.checker, self.batches = checker, []
 
     def in_collision(self, q):
-        self.calls += 1
+        self.batches.append(np.array(q))
         return self.checker.in_collision(q)
 
 
-def test_the_lazy_order_rehearses_only_as_far_as_it_is_read(hairpin):
+@pytest.fixture
+def count_rehearsals(monkeypatch):
+    """How many rehearsals have run (RehearsedOrder calls the module's rehearse)."""
+    calls = []
+
+    def counted(*args):
+        calls.append(args)
+        return rehearse(*args)
+
+    monkeypatch.setattr(rehearsal, "rehearse", counted)
+    return calls
+
+
+def test_the_lazy_order_rehearses_only_as_far_as_it_is_read(hairpin, count_rehearsals):
     scene, prep, checker, spec = hairpin
     under, over = prep.followable
     # Free first: its place is known after one rehearsal, and nothing else is rehearsed.
-    counting, timings = _Counting(checker), {}
-    order = RehearsedOrder((over, under), spec, scene.initial, counting, timings)
+    timings = {}
+    order = RehearsedOrder((over, under), spec, scene.initial, checker, timings)
     assert next(iter(order)) is over
-    assert counting.calls == 1 and timings["rehearsal"] > 0
+    assert len(count_rehearsals) == 1 and timings["rehearsal"] > 0
     # Read on, it is rehearsed_order's order; read again, nothing is rehearsed again.
-    assert list(order) == [over, under] and counting.calls == 2
-    assert list(order) == [over, under] and counting.calls == 2
+    assert list(order) == [over, under] and len(count_rehearsals) == 2
+    assert list(order) == [over, under] and len(count_rehearsals) == 2
     # Colliding first: the free one comes first all the same, the colliding one after it.
-    counting = _Counting(checker)
-    order = RehearsedOrder((under, over), spec, scene.initial, counting)
-    assert next(iter(order)) is over and counting.calls == 2
+    count_rehearsals.clear()
+    order = RehearsedOrder((under, over), spec, scene.initial, checker)
+    assert next(iter(order)) is over and len(count_rehearsals) == 2
     assert tuple(order) == rehearsed_order((under, over), spec, scene.initial, checker)
     # One candidate (or none) is never rehearsed.
-    counting = _Counting(checker)
-    assert list(RehearsedOrder((under,), spec, scene.initial, counting)) == [under]
-    assert list(RehearsedOrder((), spec, scene.initial, counting)) == []
-    assert counting.calls == 0
+    count_rehearsals.clear()
+    assert list(RehearsedOrder((under,), spec, scene.initial, checker)) == [under]
+    assert list(RehearsedOrder((), spec, scene.initial, checker)) == []
+    assert count_rehearsals == []
+
+
+def test_a_rehearsal_checks_its_poses_in_order_a_chunk_at_a_time_up_to_the_first_collision(hairpin):
+    scene, prep, checker, spec = hairpin
+    under, over = prep.followable
+    for path in (under, over):
+        asked = _Asked(checker)
+        stop = rehearse(spec, scene.initial, path.targets, asked)
+        m = len(path.targets)
+        sizes = [len(b) for b in asked.batches]
+        # Full chunks, then what is left; no chunk after the one that collides.
+        assert all(k == CHECK_CHUNK for k in sizes[:-1]) and 0 < sizes[-1] <= CHECK_CHUNK
+        assert sum(sizes) == (m if stop == m else min(m, (stop // CHECK_CHUNK + 1) * CHECK_CHUNK))
+        # The answer is the one batch of every pose asked would give.
+        poses = np.concatenate(asked.batches)
+        hit = checker.in_collision(poses)
+        assert stop == (int(hit.argmax()) if hit.any() else m)
+        # The poses are the rehearsal's: each within a tiny distance of its target.
+        ee = scene.chain.end_effector(poses)
+        assert np.all(np.hypot(*(ee - path.targets[:len(poses)]).T) < 0.01 * spec.reach)
 
 
 def test_the_pose_of_a_free_rehearsal_is_free_and_reaches_every_target():

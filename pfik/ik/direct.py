@@ -325,13 +325,14 @@ def _swept(spec: FilterSpec, feasibility: Feasibility, start: FloatArray,
     fine (:func:`~pfik.ik.proposals.self_motion.sweep_levels`; module docstring).
     """
     g, m = start.shape
-    copies = np.repeat(start, SWEEP, axis=0)
-    aim = np.repeat(aims, SWEEP)
-    kin = forward_kinematics(copies, spec.chain.lengths, spec.base)
-    view = view_of(copies, kin, spec.base, aim, spec.reach)
+    # Every point of a family starts from the same pose: one view row per
+    # start, read SWEEP times (the same numbers as SWEEP copies, at a
+    # fraction of the arrays).
+    kin = forward_kinematics(start, spec.chain.lengths, spec.base)
+    view = view_of(start, kin, spec.base, aims, spec.reach)
     u = np.tile((np.arange(SWEEP) + 0.5) / SWEEP, g)
-    ok, steps = self_motion_steps(view, np.arange(g * SWEEP), u)
-    cand = (copies + steps).reshape(g, SWEEP, m)
+    ok, steps = self_motion_steps(view, np.repeat(np.arange(g), SWEEP), u)
+    cand = (np.repeat(start, SWEEP, axis=0) + steps).reshape(g, SWEEP, m)
     return _answer(spec, feasibility, start, cand, ok.reshape(g, SWEEP), aims[:, None],
                    tolerance, levels=sweep_levels(SWEEP, SWEEP_FIRST), chunk=SWEEP_CHUNK)
 

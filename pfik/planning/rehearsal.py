@@ -13,8 +13,11 @@ the bar, which the same curl follows to the goal.
 collision test on the way: the closed-form fold of stage 0
 (:func:`pfik.ik.direct.fold_start`) where the start is far from its target or
 straight, then damped least-squares steps from the last pose, the moves that
-do most of the guided filter's work. Its poses are then checked
-in one batch. :func:`rehearsed_order` puts the candidates whose rehearsal is
+do most of the guided filter's work. Its poses are checked
+:data:`CHECK_CHUNK` at a time, in order, up to the first in collision: the
+answer is one batch's, but the checker's arrays stay small (a rehearsal of
+all a path's targets at once set a plan's peak memory) and a path that jams
+early is not rehearsed further. :func:`rehearsed_order` puts the candidates whose rehearsal is
 free first, each group in order of length; :class:`RehearsedOrder`, which
 the planner uses, rehearses a candidate only when that order is read as far
 as it. A rehearsal is only a forecast:
@@ -28,6 +31,7 @@ Units: scene units, radians.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator, Sequence
 from typing import Any, NamedTuple
@@ -36,13 +40,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pfik.chain import joints_one
-from pfik.ik.cloud import FilterSpec
+from pfik.ik.cloud import FilterSpec, FloatArray
 from pfik.ik.direct import fold_start
 from pfik.ik.feasibility import Feasibility
 from pfik.planning.prepare import Candidate
 from pfik.planning.result import timer
 
-__all__ = ["DAMPING", "STEPS", "RehearsedOrder", "rehearse", "rehearsed_order"]
+__all__ = ["CHECK_CHUNK", "DAMPING", "STEPS", "RehearsedOrder", "rehearse", "rehearsed_order"]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -53,6 +57,9 @@ STEPS = 2
 #: The steps' damping factor ``c`` in ``lambda^2 = c |e|^2`` (bold: the step is
 #: the least-squares one, damped only near singular poses).
 DAMPING = 1e-3
+
+#: Poses stepped, then checked for collision in one call, at a time.
+CHECK_CHUNK = 16
 
 
 def rehearse(spec: FilterSpec, initial: ArrayLike, targets: ArrayLike, checker: Any) -> int:
@@ -76,28 +83,33 @@ def rehearse(spec: FilterSpec, initial: ArrayLike, targets: ArrayLike, checker: 
     >>> rehearse(spec, scene.initial, targets, CollisionChecker.from_scene(scene)) == len(targets)
     True
     """
+    aims = np.asarray(targets, dtype=float)
+    poses = _poses(spec, initial, aims)
+    for lo in range(0, len(aims), CHECK_CHUNK):
+        chunk = np.array(list(itertools.islice(poses, CHECK_CHUNK)))
+        hit = np.asarray(checker.in_collision(chunk), dtype=bool)
+        if hit.any():
+            return lo + int(hit.argmax())
+    return len(aims)
+
+
+def _poses(spec: FilterSpec, initial: ArrayLike, aims: FloatArray) -> Iterator[list[float]]:
+    """The rehearsal's pose at each of ``aims`` in turn (radians), computed as it is read."""
     chain = spec.chain
     theta = np.array(initial, dtype=float).reshape(1, chain.n_links)
-    aims = np.asarray(targets, dtype=float)
-    poses = np.empty((len(aims), chain.n_links))
+    fold = fold_start(spec, Feasibility(chain), theta, aims[:1], tolerance=1e-9 * spec.reach)
+    rest = aims
+    if len(aims) and fold.found[0]:  # from a start straight or far from its target: fold
+        theta = fold.theta
+        rest = aims[1:]
+        yield theta[0].tolist()
     arm = _Arm.of(spec)
-    q: list[float] | None = None  # the pose, in Python scalars once the steps begin
-    for k, aim in enumerate(aims):
-        if k == 0:  # from the start, which may be straight or far from its target: fold
-            fold = fold_start(spec, Feasibility(chain), theta, aim[None],
-                              tolerance=1e-9 * spec.reach)
-            if fold.found[0]:
-                theta = fold.theta.copy()
-                poses[k] = theta[0]
-                continue
-        if q is None:
-            q = theta[0].tolist()
-        goal = complex(aim[0], aim[1])
+    q = theta[0].tolist()  # the pose in Python scalars: numpy's cost per call would dominate
+    for x, y in rest.tolist():
+        goal = complex(x, y)
         for _ in range(STEPS):
             q = _least_squares_step(q, goal, arm)
-        poses[k] = q
-    hit = np.asarray(checker.in_collision(poses), dtype=bool)
-    return int(hit.argmax()) if hit.any() else len(aims)
+        yield q
 
 
 class _Arm(NamedTuple):
