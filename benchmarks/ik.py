@@ -23,7 +23,7 @@ with the same shapely check (``tests/independent_checker.py``, which shares no
 code with ``pfik.collision``). The budgets are the thread's CPU time, for
 every solver alike: the machine is shared, and wall-clock time there measures
 the other jobs as much as the solver. For the same reason the solvers take
-turns target by target, and each runs twice on each target (five times in
+turns target by target, and each runs twice on each target (eight times in
 the narrow slots, whose passes are short) with the same randomness (the same
 seed for pfik, the same restarts for the peers); the fastest run counts. The
 runs are a whole pass over the targets apart: a slow spell of the shared
@@ -77,8 +77,10 @@ SLOT_BUDGET_MS = 5.0  # narrow slots: CPU budget per target
 REPEATS = 2  # cluttered: passes per solver and target, same randomness; the fastest counts
 #: Narrow slots: passes over every case and seed. A whole pass there takes about 1-2 s,
 #: shorter than the shared machine's slow spells (1.3-1.8x, several seconds each, seen
-#: in a 90 s trace of a fixed numpy workload): with two passes both often fell in one.
-SLOT_REPEATS = 5
+#: in a 90 s trace of a fixed numpy workload): with two passes both often fell in one,
+#: and with five (about 10 s) one slot median came out at 1.05-1.15 ms in each of two
+#: runs of code whose best of six interleaved runs gave 0.79-0.87 ms.
+SLOT_REPEATS = 8
 PAPER = 'pfik method="paper"'  # the paper's filter's label in the tables
 TARGETS = {  # issue 4, free space, tolerance 1e-5
     "3 links": ">= 99.9 %, median <= 0.25 ms",
