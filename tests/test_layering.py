@@ -95,6 +95,14 @@ def test_layers_import_downwards_only(lower, upper):
     assert offenders == []
 
 
+def _fresh_python(code: str) -> subprocess.CompletedProcess:
+    """Run ``code`` in a new interpreter; fail with its stderr unless it exits 0."""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, env={"MPLBACKEND": "Agg", "PATH": ""})
+    assert done.returncode == 0, done.stderr[-2000:]
+    return done
+
+
 def test_each_module_imports_first_in_a_fresh_process():
     # Importing every module first, each in a clean pfik state, finds a circle
     # that only bites in some import order.
@@ -106,9 +114,7 @@ def test_each_module_imports_first_in_a_fresh_process():
         "        del sys.modules[loaded]\n"
         "    importlib.import_module(name)\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300, env={"MPLBACKEND": "Agg", "PATH": ""})
-    assert done.returncode == 0, done.stderr[-2000:]
+    _fresh_python(code)
 
 
 def test_modules_stay_short():
@@ -176,7 +182,5 @@ def test_every_public_module_is_reached_from_a_bare_import_of_pfik():
         "    raise SystemExit('no AttributeError')\n"
         "print(pfik.passages.horn(6).name)\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300, env={"MPLBACKEND": "Agg", "PATH": ""})
-    assert done.returncode == 0, done.stderr[-2000:]
+    done = _fresh_python(code)
     assert done.stdout.strip() == "horn-6"
