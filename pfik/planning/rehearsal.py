@@ -13,11 +13,11 @@ the bar, which the same curl follows to the goal.
 collision test on the way: the closed-form fold of stage 0
 (:func:`pfik.ik.direct.fold_start`) where the start is far from its target or
 straight, then damped least-squares steps from the last pose, the moves that
-do most of the guided filter's work. Its poses are checked
-:data:`CHECK_CHUNK` at a time, in order, up to the first in collision: the
-answer is one batch's, but the checker's arrays stay small (a rehearsal of
-all a path's targets at once set a plan's peak memory) and a path that jams
-early is not rehearsed further. :func:`rehearsed_order` puts the candidates whose rehearsal is
+do most of the guided filter's work. Its poses are checked :data:`CHECK_CHUNK`
+at a time, in order, up to the first in collision: the answer is one batch's,
+but the checker's arrays stay small (a rehearsal of all a path's targets at
+once set a plan's peak memory) and a path that jams early is not rehearsed
+further. :func:`rehearsed_order` puts the candidates whose rehearsal is
 free first, each group in order of length; :class:`RehearsedOrder`, which
 the planner uses, rehearses a candidate only when that order is read as far
 as it. A rehearsal is only a forecast:
