@@ -144,8 +144,14 @@ def candidates(model: LinkModel, q: LinkPoses, skip: BoolArray | None) -> tuple[
         empty = np.zeros(0, dtype=np.int64)
         return empty, empty, empty
     # Bounding boxes; the pieces' boxes are grown by 2 eps to cover the grown links.
-    # x + ex >= xmin, x - ex <= xmax, y + ey >= ymin and y - ey <= ymax.
-    overlap = (q.box[:, :, None, :] <= m.piece_lim).all(axis=-1)
+    # x + ex >= xmin, x - ex <= xmax, y + ey >= ymin and y - ey <= ymax, one side
+    # at a time: one comparison of (N, n, 1, 4) with (pieces, 4) and .all(axis=-1)
+    # costs more, and numpy buffers that broadcast (about 50 KB for 26 poses of
+    # 4 links and 8 pieces, which set a plan's peak memory).
+    box, lim = q.box, m.piece_lim
+    overlap = box[:, :, 0, None] <= lim[:, 0]
+    for side in (1, 2, 3):
+        overlap &= box[:, :, side, None] <= lim[:, side]
     if skip is not None:
         overlap &= ~skip[:, None, None]
     r, i, p = np.nonzero(overlap)

@@ -59,7 +59,7 @@ class LinkPoses(NamedTuple):
     ey: FloatArray
     #: ``(N, n, 4)``: that bounding box as ``(x - ex, y - ey, -(x + ex), -(y + ey))``.
     #: With the upper sides negated (exactly), every test of a box against ``B``
-    #: or against the pieces' boxes is one comparison of this array with the
+    #: or against the pieces' boxes compares this array, side by side, with the
     #: limits arranged the same way (:attr:`LinkModel.bounds_lim`,
     #: :attr:`LinkModel.piece_lim`).
     box: FloatArray
