@@ -99,7 +99,7 @@ def _poses(spec: FilterSpec, initial: ArrayLike, aims: FloatArray) -> Iterator[l
     theta = np.array(initial, dtype=float).reshape(1, chain.n_links)
     fold = fold_start(spec, Feasibility(chain), theta, aims[:1], tolerance=1e-9 * spec.reach)
     rest = aims
-    if len(aims) and fold.found[0]:  # from a start straight or far from its target: fold
+    if fold.found[0]:  # from a start straight or far from its target: fold
         theta = fold.theta
         rest = aims[1:]
         yield theta[0].tolist()
