@@ -24,6 +24,7 @@ from pfik.freespace import (
     Roadmap,
     TrapezoidalMap,
     VisibilityGraph,
+    free_clearance,
     optimal_path,
     partition,
     shortest_path,
@@ -445,6 +446,72 @@ def test_partition_known_values_and_errors():
         partition([], 1.0)
     with pytest.raises(FreeSpaceError, match=r"^points: expected finite coordinates"):
         partition([(0, 0), (np.inf, 0)], 1.0)
+
+
+@settings(max_examples=100)
+@given(polylines, st.floats(1e-2, 2.0), st.floats(1.0, 4.0),
+       st.lists(st.floats(0.0, 3.0), min_size=1, max_size=5))
+def test_thinned_partition_keeps_some_even_targets(pts, spacing, factor, levels):
+    """Thinned targets: a subset of the even ones, with every vertex, the ends, and steps
+    within max(spacing, the smallest clearance on the way) and factor * spacing."""
+    pts = np.array(pts, dtype=float)
+
+    def room(p):  # a clearance that changes along the path (piecewise constant in x)
+        return np.asarray(levels)[np.floor(np.abs(p[:, 0])).astype(int) % len(levels)]
+
+    even = partition(pts, spacing)
+    out = partition(pts, spacing, open_factor=factor, clearance=room)
+    np.testing.assert_array_equal(out[0], even[0])
+    np.testing.assert_array_equal(out[-1], even[-1])
+    index = [0]  # where each target is among the even ones (a path may pass a point twice)
+    for q in out[1:]:
+        index.append(index[-1] + 1 + int(np.flatnonzero(np.all(even[index[-1] + 1:] == q,
+                                                              axis=1))[0]))
+    assert set(index) >= {0, len(even) - 1}
+    for v in pts:
+        assert np.any(np.all(out == v, axis=1))
+    c = room(even)
+    for i, j in itertools.pairwise(index):
+        step = float(np.hypot(*(even[j] - even[i])))
+        assert step <= factor * spacing * (1 + 1e-12)
+        assert step <= max(spacing, c[i:j + 1].min())
+    if factor == 1.0:
+        np.testing.assert_array_equal(out, even)
+
+
+def test_thinned_partition_known_values_and_errors():
+    line = [(0, 0), (2, 0)]
+    wide = lambda p: np.full(len(p), 10.0)  # noqa: E731
+    # in the open, every fourth even target at open_factor 4; near walls, every one
+    np.testing.assert_allclose(partition(line, 0.25, open_factor=4.0, clearance=wide),
+                               [[0, 0], [1, 0], [2, 0]])
+    tight = lambda p: np.full(len(p), 0.1)  # noqa: E731
+    np.testing.assert_array_equal(partition(line, 0.25, open_factor=4.0, clearance=tight),
+                                  partition(line, 0.25))
+    # room grows along the path: the targets spread out where it does
+    out = partition(line, 0.25, open_factor=4.0, clearance=lambda p: p[:, 0] / 2)
+    assert np.all(np.diff(np.diff(out[:, 0])) >= -1e-12)
+    with pytest.raises(FreeSpaceError, match=r"^open_factor: expected a finite factor >= 1, "
+                       r"got 0.5"):
+        partition(line, 0.25, open_factor=0.5, clearance=wide)
+    with pytest.raises(FreeSpaceError, match=r"^clearance: expected a clearance function with "
+                       r"open_factor > 1, got None"):
+        partition(line, 0.25, open_factor=2.0)
+
+
+def test_free_clearance_against_the_obstacles_and_walls():
+    tmap = TrapezoidalMap((0, 0, 4, 4), [[(1, 1), (2, 1), (2, 2), (1, 2)]], rng=0)
+    room = free_clearance(tmap.free_space)
+    pts = np.array([(3.0, 3.0), (0.5, 1.5), (1.5, 1.5), (1.0, 1.0), (3.5, 0.2)])
+    # nearest wall of B, the obstacle's left side, inside the obstacle, its corner, B's floor
+    np.testing.assert_allclose(room(pts), [1.0, 0.5, 0.0, 0.0, 0.2])
+    # cross-check with shapely's distances to the obstacle and to B's border, one by one
+    rng = np.random.default_rng(0)
+    free = rng.uniform(0, 4, (200, 2))
+    free = free[[not Polygon([(1, 1), (2, 1), (2, 2), (1, 2)]).intersects(Point(q)) for q in free]]
+    expect = [min(Polygon([(1, 1), (2, 1), (2, 2), (1, 2)]).distance(Point(q)),
+                  q[0], q[1], 4 - q[0], 4 - q[1]) for q in free]
+    np.testing.assert_allclose(room(free), expect, atol=1e-12)
 
 
 # -- the exact shortest path ------------------------------------------------------------------------

@@ -134,6 +134,25 @@ def test_the_paper_method_is_unchanged_by_default():
     assert pfik.plan(pfik.load_scene("far_goal"), rng=0).found_by is None
 
 
+def test_targets_thinned_in_the_open_follow_the_same_passage_without_collisions():
+    # The hairpin of 6 links crosses open space before its narrow end: with
+    # open_factor 2 the planner needs fewer poses there and none collides.
+    scene = passages.hairpin(6)
+    even = pfik.plan(scene, rng=0)
+    thinned = pfik.plan(scene, rng=0, open_factor=2.0)
+    assert even.reached and thinned.reached
+    assert thinned.n_poses < even.n_poses
+    spacing = thinned.parameters.spacing
+    targets = thinned.trajectories[thinned.chosen].targets
+    steps = np.hypot(*np.diff(targets, axis=0).T)
+    assert steps.max() > 1.5 * spacing and steps.max() <= 2 * spacing * (1 + 1e-9)
+    assert IndependentChecker(scene).check_path(thinned.configurations) == []
+    assert pfik.plan(scene, rng=0, open_factor=1.0).configurations.tolist() == (
+        even.configurations.tolist())  # 1, the default, is the paper's even partition
+    with pytest.raises(PlanError, match=r"^open_factor: expected a finite factor >= 1, got 0.5"):
+        pfik.plan(scene, open_factor=0.5)
+
+
 def test_fallback_parameters_are_checked():
     with pytest.raises(PlanError, match=r"^fallback: expected one of 'none', 'ompl', got 'rrt'$"):
         pfik.plan(pfik.load_scene("gap"), fallback="rrt")

@@ -287,7 +287,7 @@ def test_same_seed_same_plan_and_global_state_untouched(scenes):
         ({"attempts": 0}, "attempts: expected an integer >= 1, got 0"),
         ({"max_step": 0.0}, "max_step: expected a finite angle > 0 (radians), got 0.0"),
         ({"particle": 5}, "particle: unknown parameter; expected one of particles, sigma, "
-                          "iterations, tolerance, spacing, epsilon, final_iterations, "
+                          "iterations, tolerance, spacing, open_factor, epsilon, final_iterations, "
                           "max_trajectories, try_all, margin, clearance, attempts, lag, "
                           "patience, repair_attempts, max_step, motion_iterations, "
                           "taut_check, method, time_limit, fallback, fallback_time, "

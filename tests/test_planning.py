@@ -104,6 +104,9 @@ def test_each_prepare_parameter_changes_what_prepare_gives(scenes):
     assert len(base.candidates) > 1
     assert len(prepare(scene, PlanParameters(spacing=0.3), rng=4).candidates[0].targets) < len(
         base.candidates[0].targets)
+    thinned = prepare(scene, PlanParameters(open_factor=3.0), rng=4).candidates[0].targets
+    assert len(thinned) < len(base.candidates[0].targets)
+    assert {tuple(t) for t in thinned} <= {tuple(t) for t in base.candidates[0].targets}
     wide = prepare(scene, PlanParameters(margin=0.2), rng=4).candidates[0].optimal_path
     assert not np.array_equal(wide, base.candidates[0].optimal_path)
     assert base.ruled_out and not prepare(scene, PlanParameters(taut_check=False), rng=4).ruled_out

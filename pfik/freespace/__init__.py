@@ -11,7 +11,8 @@ polygons ``S`` and points; lengths are in scene units.
   its free paths, shortest first (section 5.2), as :class:`FreePath`;
 * :func:`optimal_path` -- the path straightened by sliding its vertices
   vertically (section 5.3);
-* :func:`partition` -- intermediate targets along a path (second section 5.3);
+* :func:`partition` -- intermediate targets along a path (second section 5.3),
+  optionally thinned where :func:`free_clearance` leaves room;
 * :func:`shortest_path`, :func:`shortest_path_length`,
   :class:`VisibilityGraph` -- the exact shortest free path, for comparison;
 * :func:`taut_path`, :func:`taut_lengths`, :func:`first_taut_over`,
@@ -40,7 +41,7 @@ from pfik.freespace.decomposition import (
 )
 from pfik.freespace.homotopy import first_taut_over, taut_lengths, taut_path, wall_crossings
 from pfik.freespace.optimal_path import optimal_path
-from pfik.freespace.partition import partition
+from pfik.freespace.partition import free_clearance, partition
 from pfik.freespace.roadmap import FreePath, Roadmap
 from pfik.freespace.trapezoidal_map import Trapezoid, TrapezoidalMap, Wall
 from pfik.freespace.visibility import VisibilityGraph, shortest_path, shortest_path_length
@@ -57,6 +58,7 @@ __all__ = [
     "VisibilityGraph",
     "Wall",
     "first_taut_over",
+    "free_clearance",
     "optimal_path",
     "partition",
     "shortest_path",

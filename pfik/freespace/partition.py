@@ -6,20 +6,36 @@ reaches one after another. Each straight piece of length ``L`` is split into
 ``ceil(L / spacing)`` equal parts; the path's own vertices are kept, so the
 targets lie on the path (and, for a :class:`~pfik.freespace.FreePath`, each
 stays in the trapezoid of its piece).
+
+With ``open_factor > 1`` and a ``clearance`` (for the planner,
+:func:`free_clearance`: each point's distance to the obstacles and the walls
+of ``B``) the targets are thinned where the end-effector has room: from each
+kept target the next is the farthest of the even targets whose distance from
+it is at most ``spacing``, or at most the smallest clearance on the way,
+whichever is larger, and never more than ``open_factor * spacing``. Near
+obstacles the targets stay ``spacing`` apart; in the open, where the
+filter's steps are easy, there are fewer stages to pay for (on the
+hairpin of 6 links, :func:`pfik.passages.hairpin`, ``open_factor = 2``
+needs 26 poses instead of 41, and about 0.07 s instead of 0.09 s). The
+path's vertices are still kept. This is pfik's
+addition, not the paper's, which spaces its targets evenly (``open_factor =
+1``, the default).
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from pfik.freespace._common import FreeSpaceError
 from pfik.freespace.roadmap import FreePath
 
-__all__ = ["MAX_TARGETS", "partition"]
+__all__ = ["MAX_TARGETS", "free_clearance", "partition"]
 
 FloatArray = NDArray[np.float64]
 
@@ -30,7 +46,33 @@ FloatArray = NDArray[np.float64]
 MAX_TARGETS = 100_000
 
 
-def partition(points: ArrayLike | FreePath, spacing: float) -> FloatArray:
+def free_clearance(free_space: shapely.Geometry) -> Callable[[FloatArray], FloatArray]:
+    """The clearance of points ``(k, 2)`` in ``free_space``: their distance to its boundary.
+
+    ``free_space`` is ``B`` minus the obstacles (for instance
+    :attr:`TrapezoidalMap.free_space <pfik.freespace.TrapezoidalMap>`), so the
+    clearance is the distance to the nearest obstacle or wall of ``B``, scene
+    units; 0 for a point outside it or on its boundary.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> free_clearance(box(0, 0, 4, 2).difference(box(1, 0, 2, 1)))([(3.0, 1.0), (1.5, 1.5)]).tolist()
+    [1.0, 0.5]
+    """
+    edge = free_space.boundary
+    shapely.prepare(free_space)
+
+    def clearance(points: FloatArray) -> FloatArray:
+        pts = shapely.points(np.asarray(points, dtype=float).reshape(-1, 2))
+        d = np.asarray(shapely.distance(pts, edge), dtype=float)
+        return np.where(shapely.contains(free_space, pts), d, 0.0)
+
+    return clearance
+
+
+def partition(points: ArrayLike | FreePath, spacing: float, *, open_factor: float = 1.0,
+              clearance: Callable[[FloatArray], FloatArray] | None = None) -> FloatArray:
     """Resample a polyline so that consecutive points are at most ``spacing`` apart.
 
     Parameters
@@ -38,14 +80,25 @@ def partition(points: ArrayLike | FreePath, spacing: float) -> FloatArray:
     points : (m, 2) array_like or FreePath
         The path's vertices from start to goal (``m >= 1``), scene units.
     spacing : float
-        Largest distance between consecutive targets, scene units (> 0).
+        Largest distance between consecutive targets, scene units (> 0);
+        with ``open_factor > 1``, their distance where the end-effector has
+        less than ``2 * spacing`` of clearance.
+    open_factor : float
+        Where the clearance allows, targets up to ``open_factor * spacing``
+        apart (>= 1; see the module docstring). 1: every piece split evenly,
+        as in the paper.
+    clearance : callable, optional
+        ``clearance(points (k, 2)) -> (k,)`` distances to the nearest
+        obstacle, scene units (:func:`free_clearance`); needed only when
+        ``open_factor > 1``.
 
     Returns
     -------
     (k, 2) ndarray
         The targets: the first is the path's start and the last its goal,
         exactly; the path's vertices are among them (repeated vertices once);
-        every piece of the path is split evenly.
+        with ``open_factor = 1`` every piece of the path is split evenly,
+        otherwise the targets are some of those.
 
     Raises
     ------
@@ -58,6 +111,13 @@ def partition(points: ArrayLike | FreePath, spacing: float) -> FloatArray:
     --------
     >>> partition([(0, 0), (1, 0), (1, 0.5)], 0.4).tolist()
     [[0.0, 0.0], [0.3333333333333333, 0.0], [0.6666666666666666, 0.0], [1.0, 0.0], [1.0, 0.25], [1.0, 0.5]]
+
+    With room around it (a clearance of 1 everywhere), a straight path needs
+    fewer targets:
+
+    >>> partition([(0, 0), (1, 0)], 0.25, open_factor=2.0,
+    ...           clearance=lambda p: np.ones(len(p))).tolist()
+    [[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]]
     """
     if isinstance(points, FreePath):
         points = points.points
@@ -75,6 +135,15 @@ def partition(points: ArrayLike | FreePath, spacing: float) -> FloatArray:
         raise FreeSpaceError("spacing", f"expected a distance > 0 (scene units), got {spacing!r}") from None
     if not (math.isfinite(h) and h > 0):
         raise FreeSpaceError("spacing", f"expected a finite distance > 0 (scene units), got {spacing!r}")
+    try:
+        grow = float(open_factor)
+    except (TypeError, ValueError):
+        raise FreeSpaceError("open_factor", f"expected a factor >= 1, got {open_factor!r}") from None
+    if not (math.isfinite(grow) and grow >= 1.0):
+        raise FreeSpaceError("open_factor", f"expected a finite factor >= 1, got {open_factor!r}")
+    if grow > 1.0 and clearance is None:
+        raise FreeSpaceError("clearance", "expected a clearance function with open_factor > 1, "
+                             "got None")
     lengths = np.hypot(*np.diff(pts, axis=0).T)
     with np.errstate(over="ignore"):
         needed = float(np.ceil(lengths / h).sum())
@@ -85,6 +154,7 @@ def partition(points: ArrayLike | FreePath, spacing: float) -> FloatArray:
             f"{needed:.3g} targets, more than the {MAX_TARGETS} a plan may have; use a spacing of at "
             f"least {total / MAX_TARGETS:.3g} scene units")
     out = [pts[:1]]
+    ends = [0]  # where each piece ends in the stacked targets
     for a, b in itertools.pairwise(pts):
         d = float(np.hypot(*(b - a)))
         if d == 0.0:
@@ -99,4 +169,27 @@ def partition(points: ArrayLike | FreePath, spacing: float) -> FloatArray:
                 break
             n += 1
         out.append(piece)
-    return np.vstack(out)
+        ends.append(ends[-1] + len(piece))
+    even = np.vstack(out)
+    if grow == 1.0 or len(even) < 3:
+        return even
+    assert clearance is not None
+    return even[_thinned(even, np.asarray(clearance(even), dtype=float), h, grow * h, ends)]
+
+
+def _thinned(even: FloatArray, room: FloatArray, h: float, most: float,
+             ends: list[int]) -> list[int]:
+    """Which of the even targets to keep (see the module docstring); every piece end is kept."""
+    keep_end = np.zeros(len(even), dtype=bool)
+    keep_end[ends] = True
+    keep, i, last = [0], 0, len(even) - 1
+    while i < last:
+        j, low = i + 1, min(room[i], room[i + 1])
+        while j < last and not keep_end[j]:
+            nxt = min(low, room[j + 1])
+            if float(np.hypot(*(even[j + 1] - even[i]))) > max(h, min(most, nxt)):
+                break
+            j, low = j + 1, nxt
+        keep.append(j)
+        i = j
+    return keep

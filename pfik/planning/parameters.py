@@ -197,6 +197,9 @@ SCHEMA: dict[str, ParameterSpec] = {s.name: s for s in (
     _spec("spacing", float, None, "largest distance between consecutive intermediate targets",
           low=0, low_open=True, relative=1 / 24, typical=(0.02, 0.4),
           **_DIST),
+    _spec("open_factor", float, 1.0, "where the end-effector has room, targets up to "
+          "open_factor * spacing apart (each step at most its clearance); 1: even, as in "
+          "the paper", noun="factor", low=1, typical=(1.0, 4.0)),
     _spec("epsilon", float, None, "the goal is reached when the end-effector ends this close "
           "to G", low=0, relative=1 / 2400, typical=(1e-6, 1e-1), log=True, **_DIST),
     _spec("final_iterations", int, 50, "iteration limit of the last stage (the paper forces 50)",
@@ -257,7 +260,10 @@ class PlanParameters:
     :attr:`PlanResult.parameters` holds the values used. Each field's type,
     unit, range and meaning are in :data:`SCHEMA` (``SCHEMA[name].help``).
 
-    The less obvious ones: ``clearance`` -- each stage first asks filters whose
+    The less obvious ones: ``open_factor`` -- above 1, the targets are
+    thinned where the end-effector has room, up to ``open_factor * spacing``
+    apart (:func:`pfik.freespace.partition`; 1, the default, spaces them
+    evenly as the paper does); ``clearance`` -- each stage first asks filters whose
     feasibility test keeps ``clearance`` times each of
     :data:`CLEARANCE_LEVELS` from everything
     (:class:`pfik.collision.clearance.ClearanceChecker`), then the exact filter;
@@ -292,6 +298,7 @@ class PlanParameters:
     iterations: int = 5
     tolerance: float | None = None
     spacing: float | None = None
+    open_factor: float = 1.0
     epsilon: float | None = None
     final_iterations: int = 50
     max_trajectories: int = 5

@@ -43,8 +43,8 @@ FloatArray = NDArray[np.float64]
 #: The fields of :class:`~pfik.planning.PlanParameters` that :func:`prepare`
 #: reads; the others (the filter's, the motion checks', ...) do not change
 #: its answer, so a front end need not prepare again when only they change.
-PREPARE_PARAMETERS = frozenset({"epsilon", "max_trajectories", "margin", "spacing",
-                                "taut_check"})
+PREPARE_PARAMETERS = frozenset({"epsilon", "max_trajectories", "margin", "open_factor",
+                                "spacing", "taut_check"})
 
 
 def reach_interval(goal: Goal, base: ArrayLike) -> tuple[float, float]:
@@ -249,11 +249,12 @@ def _candidates(free_space: FreeSpace, paths: Sequence[Any], scene: Scene,
     """``Opt(t, T)``, the partition and the taut-arm test of every distinct candidate path."""
     from shapely.geometry import LineString
 
-    from pfik.freespace import optimal_path, partition
+    from pfik.freespace import free_clearance, optimal_path, partition
 
     tmap, start = free_space.tmap, free_space.start
     out: list[Candidate] = []
     size = float(np.ptp(np.reshape(tmap.bounds, (2, 2)), axis=0).max())
+    room = None if params.open_factor == 1.0 else free_clearance(tmap.free_space)
     for index, path in enumerate(paths):
         with timer(timings, "optimisation"):
             opt = np.asarray(optimal_path(tmap, path, margin=params.margin).points, dtype=float)
@@ -265,7 +266,8 @@ def _candidates(free_space: FreeSpace, paths: Sequence[Any], scene: Scene,
         if same:
             continue
         with timer(timings, "partition"):
-            targets = np.asarray(partition(opt, params.spacing), dtype=float)
+            targets = np.asarray(partition(opt, params.spacing, open_factor=params.open_factor,
+                                           clearance=room), dtype=float)
         if len(targets) > 1 and np.allclose(targets[0], start):
             targets = targets[1:]  # where the end-effector already is
         ruled_out = None
