@@ -61,7 +61,6 @@ def free_clearance(free_space: shapely.Geometry) -> Callable[[FloatArray], Float
     [1.0, 0.5]
     """
     edge = free_space.boundary
-    shapely.prepare(free_space)
 
     def clearance(points: FloatArray) -> FloatArray:
         pts = shapely.points(np.asarray(points, dtype=float).reshape(-1, 2))
@@ -182,12 +181,13 @@ def _thinned(even: FloatArray, room: FloatArray, h: float, most: float,
     """Which of the even targets to keep (see the module docstring); every piece end is kept."""
     keep_end = np.zeros(len(even), dtype=bool)
     keep_end[ends] = True
-    keep, i, last = [0], 0, len(even) - 1
+    pts, c, ends_at = even.tolist(), room.tolist(), keep_end.tolist()  # scalars: a loop
+    keep, i, last = [0], 0, len(pts) - 1
     while i < last:
-        j, low = i + 1, min(room[i], room[i + 1])
-        while j < last and not keep_end[j]:
-            nxt = min(low, room[j + 1])
-            if float(np.hypot(*(even[j + 1] - even[i]))) > max(h, min(most, nxt)):
+        j, low = i + 1, min(c[i], c[i + 1])
+        while j < last and not ends_at[j]:
+            nxt = min(low, c[j + 1])
+            if math.dist(pts[i], pts[j + 1]) > max(h, min(most, nxt)):
                 break
             j, low = j + 1, nxt
         keep.append(j)
