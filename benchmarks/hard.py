@@ -21,6 +21,12 @@ links ``n``. For every instance and seed:
   0.0005 rad with pfik's checker (``benchmarks/plan.py``'s ``ompl_plan``),
   capped in time: a cap counts as a failure at the cap.
 
+Where the two planners are close (OMPL's median in the first round below
+:data:`ROUNDS_BELOW`), every seed is timed in :data:`ROUNDS` rounds and its
+time is the median of them, for both (:func:`measure`): OMPL's random stream
+runs on through the process, so one round's OMPL times hang on every solve
+before them.
+
 An instance counts as known feasible when some method found a path that the
 independent re-check passes.
 
