@@ -669,6 +669,7 @@ def test_results_written_before_method_and_the_newer_timings_load_with_them(tmp_
     back = load_results(path)
     assert list(back.columns) == list(COLUMNS)
     assert (back["method"] == "pfik").all() and back["time_checker"].isna().all()
+    assert (back["open_factor"] == 1.0).all()  # the even partition, the only one then
     assert back["time_total"].tolist() == load_results(new)["time_total"].tolist()
     with pytest.raises(SweepError, match=r"was written by an older pfik"):
         ResultWriter(path, resume=True)

@@ -130,11 +130,12 @@ def _parses(text: str, kind: type) -> bool:
 
 
 #: Columns added after results files were first written, and what an older
-#: file's runs had: the parameter's default then (``method``), or NaN for a
-#: stage that was not timed apart (``time_taut`` was in ``time_graph``, the
-#: others in none).
+#: file's runs had: the parameter's default then (``method``; ``open_factor``
+#: 1, the even partition, the only one there was), or NaN for a stage that was
+#: not timed apart (``time_taut`` was in ``time_graph``, the others in none).
 LATER_COLUMNS: dict[str, Any] = {
     "method": SCHEMA["method"].default,
+    "open_factor": 1.0,
     **{f"time_{stage}": math.nan for stage in LATER_STAGES},
 }
 
