@@ -497,6 +497,13 @@ def test_thinned_partition_known_values_and_errors():
     with pytest.raises(FreeSpaceError, match=r"^clearance: expected a clearance function with "
                        r"open_factor > 1, got None"):
         partition(line, 0.25, open_factor=2.0)
+    with pytest.raises(FreeSpaceError, match=r"^clearance: expected one distance \(scene units, "
+                       r"not NaN\) for each of the 9 points, got shape \(3,\)$"):
+        partition(line, 0.25, open_factor=2.0, clearance=lambda p: np.ones(3))
+    with pytest.raises(FreeSpaceError, match=r"of the 9 points, got shape \(9,\) with NaN$"):
+        partition(line, 0.25, open_factor=2.0, clearance=lambda p: np.full(len(p), np.nan))
+    with pytest.raises(FreeSpaceError, match=r"of the 9 points, got values that are not numbers$"):
+        partition(line, 0.25, open_factor=2.0, clearance=lambda p: ["wide"] * len(p))
 
 
 def test_free_clearance_against_the_obstacles_and_walls():

@@ -80,8 +80,8 @@ def partition(points: ArrayLike | FreePath, spacing: float, *, open_factor: floa
         The path's vertices from start to goal (``m >= 1``), scene units.
     spacing : float
         Largest distance between consecutive targets, scene units (> 0);
-        with ``open_factor > 1``, their distance where the end-effector has
-        less than ``2 * spacing`` of clearance.
+        with ``open_factor > 1``, the largest where the end-effector's
+        clearance is at most ``spacing``.
     open_factor : float
         Where the clearance allows, targets up to ``open_factor * spacing``
         apart (>= 1; see the module docstring). 1: every piece split evenly,
@@ -104,7 +104,9 @@ def partition(points: ArrayLike | FreePath, spacing: float, *, open_factor: floa
     FreeSpaceError
         For a bad ``points`` array, a ``spacing`` that is not a finite
         positive number, or one that would give more than
-        :data:`MAX_TARGETS` targets.
+        :data:`MAX_TARGETS` targets; an ``open_factor`` below 1, or above 1
+        without a ``clearance``, or a ``clearance`` that does not give one
+        distance (not NaN) per point.
 
     Examples
     --------
@@ -173,7 +175,15 @@ def partition(points: ArrayLike | FreePath, spacing: float, *, open_factor: floa
     if grow == 1.0 or len(even) < 3:
         return even
     assert clearance is not None
-    return even[_thinned(even, np.asarray(clearance(even), dtype=float), h, grow * h, ends)]
+    expected = f"expected one distance (scene units, not NaN) for each of the {len(even)} points"
+    try:
+        room = np.asarray(clearance(even), dtype=float)
+    except (TypeError, ValueError):
+        raise FreeSpaceError("clearance", f"{expected}, got values that are not numbers") from None
+    if room.shape != (len(even),) or np.isnan(room).any():
+        raise FreeSpaceError("clearance", f"{expected}, got shape {room.shape}"
+                             + (" with NaN" if np.isnan(room).any() else ""))
+    return even[_thinned(even, room, h, grow * h, ends)]
 
 
 def _thinned(even: FloatArray, room: FloatArray, h: float, most: float,
