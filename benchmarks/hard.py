@@ -140,8 +140,7 @@ def measure(family: str, n: int, seeds: range, fallback_cap: float, ompl_cap: fl
     answers: dict[int, np.ndarray] = {}
     goals = {seed: goal_pose(scene, family, n, seed) for seed in seeds}
     ok, methods, bad, o_runs, o_ok, o_bad = 0, [], 0, 0, 0, 0
-    rnd = 0
-    while rnd < rounds:
+    for rnd in range(rounds):
         # pfik and OMPL take turns seed by seed: a slow spell of the shared machine
         # (several seconds, 1.3-1.8x) then falls on both alike.
         for seed in seeds:
@@ -167,14 +166,13 @@ def measure(family: str, n: int, seeds: range, fallback_cap: float, ompl_cap: fl
             if o["success"]:
                 o_ok += 1
                 o_bad += independent.collisions(o["path"])
-        rnd += 1
-        if rnd == 1 and median([t[0] for t in o_times.values() if t] or [ompl_cap]) >= ROUNDS_BELOW:
+        if rnd == 0 and median([t[0] for t in o_times.values() if t] or [ompl_cap]) >= ROUNDS_BELOW:
             break
     times = [median(t) for t in p_times.values()]
     o_seed = [median(t) for t in o_times.values() if t]
     feasible = (ok > 0 and bad == 0) or (o_ok > 0 and o_bad == 0)
     pm, om = median(times), median(o_seed) if o_seed else float("nan")
-    row = dict(family=family, n=n, known_feasible=feasible, rounds=rnd,
+    row = dict(family=family, n=n, known_feasible=feasible, rounds=len(p_times[seeds[0]]),
                pfik_solved=f"{ok}/{len(times)}", pfik_median_s=pm,
                pfik_p90_s=percentile(times, 90),
                by_withdraw_filter=methods.count("withdraw+particle_filter"),

@@ -189,13 +189,12 @@ def partition(points: ArrayLike | FreePath, spacing: float, *, open_factor: floa
 def _thinned(even: FloatArray, room: FloatArray, h: float, most: float,
              ends: list[int]) -> list[int]:
     """Which of the even targets to keep (see the module docstring); every piece end is kept."""
-    keep_end = np.zeros(len(even), dtype=bool)
-    keep_end[ends] = True
-    pts, c, ends_at = even.tolist(), room.tolist(), keep_end.tolist()  # scalars: a loop
+    piece_ends = set(ends)
+    pts, c = even.tolist(), room.tolist()  # Python scalars: this is a loop
     keep, i, last = [0], 0, len(pts) - 1
     while i < last:
         j, low = i + 1, min(c[i], c[i + 1])
-        while j < last and not ends_at[j]:
+        while j < last and j not in piece_ends:
             nxt = min(low, c[j + 1])
             if math.dist(pts[i], pts[j + 1]) > max(h, min(most, nxt)):
                 break
